@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from fourtrack.runtime import receptance as rec
+from fourtrack.runtime import stack
 from fourtrack.runtime.interaction import delays, times_blocks, vehicle_forces
 from fourtrack.runtime.irregularity import CosineDip
 from fourtrack.runtime.simulation import Grid, irregularity_spectrum
@@ -74,7 +75,7 @@ def row(name: str, times: list[float], n_freq: int | None, err: float | None = N
 # -- row 1: the receptance ------------------------------------------------------------------
 
 def kernel(track: Track, Omega: np.ndarray, v: float):
-    num, den = track.module.polynomial_coefficients(Omega, float(v), track.params)
+    num, den = stack.polynomial_coefficients(track.module, Omega, float(v), track.params)
     return num[0], den
 
 
@@ -323,6 +324,57 @@ def bench_scaling() -> None:
             note="all layers' residues")
 
 
+def deep_declaration(n: int) -> str:
+    """N Timoshenko layers on N Kelvin-Voigt supports (the issue's deep-stack benchmark)."""
+    layers = ",\n".join(f'  {{ name = "l{i}", kind = "timoshenko" }}' for i in range(n))
+    supports = ",\n".join(f'  {{ name = "s{i}" }}' for i in range(n))
+    return f'name = "deep{n}"\nlayers = [\n{layers}\n]\nsupports = [\n{supports}\n]\n'
+
+
+def deep_params(n: int) -> dict[str, float]:
+    """Table 1's rail and slab, then layers of decreasing stiffness and mass (test values)."""
+    rail = {"EI": 6.405e6, "GA": 2.62e8, "rhoA": 59.982, "rhoI": 0.2379}
+    slab = {"EI": 2.799e8, "GA": 7.29e9, "rhoA": 1680.0, "rhoI": 22.392}
+    p = {}
+    for i in range(n):
+        base, f = (rail, 1.0) if i == 0 else (slab, 0.6 ** max(0, i - 1))
+        p.update({f"{name}_l{i}": val * f for name, val in base.items()})
+        p[f"k_s{i}"] = 3.3e7 if i == 0 else 6.6e7 * (1 + i)
+        p[f"c_s{i}"] = 5.0e3 if i == 0 else 3.0e4
+    return p
+
+
+def bench_deep() -> None:
+    """Generation (a new process: `fourtrack generate DECL --out DIR`) and receptance of deep
+    stacks; the 4-layer catalog track `slab_track_hbl` on its preset."""
+    import tempfile
+
+    from fourtrack.runtime.models import load_track
+
+    Om = 2 * np.pi * np.linspace(0.0, 2000.0, N_FREQ)
+    exe = Path(sys.executable).with_name("fourtrack")
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in (4, 8, 16):
+            decl = Path(tmp) / f"deep{n}.toml"
+            decl.write_text(deep_declaration(n))
+            times = []
+            for _ in range(3):
+                t0 = time.perf_counter()
+                subprocess.run([str(exe), "generate", str(decl), "--out", tmp], check=True,
+                               capture_output=True)
+                times.append(time.perf_counter() - t0)
+            module = Path(tmp) / f"deep{n}.py"
+            row(f"fourtrack-generate-layers-{n}", times, None,
+                note=f"new process; module {module.stat().st_size / 1024:.0f} kB")
+            mod = load_track(module, trusted=True)
+            p = deep_params(n)
+            times, _ = timed(lambda mod=mod, p=p: rec.receptance(mod, p, Om, V), 3)
+            row(f"fourtrack-receptance-layers-{n}", times, N_FREQ, note="residues, 80 m/s")
+    hbl = Track.from_catalog("slab_track_hbl", "slab_track_hbl_german")
+    times, _ = timed(lambda: hbl.receptance(Om, V), 5)
+    row("fourtrack-receptance-slab_track_hbl", times, N_FREQ, note="catalog, 4 layers")
+
+
 def table(rows: list[dict]) -> str:
     lines = [f"{'name':<44}{'median (s)':>12}{'min':>10}{'max':>10}{'max rel err':>13}  note"]
     for r in rows:
@@ -359,6 +411,7 @@ def main(argv: list[str] | None = None) -> int:
         bench_fig7()
         bench_imports()
         bench_scaling()
+        bench_deep()
     if args.json:
         print(json.dumps(ROWS, indent=1))
         return 0

@@ -32,6 +32,8 @@ from pathlib import Path
 from typing import Any
 
 LAYER_KINDS = ("timoshenko", "euler_bernoulli", "mass")
+#: Deepest stack accepted: its polynomial in ``k`` has degree up to ``4 * MAX_LAYERS``.
+MAX_LAYERS = 64
 SUPPORT_KINDS = ("kelvin_voigt", "impedance")
 _NAME_CHARS = set("abcdefghijklmnopqrstuvwxyz0123456789_")
 
@@ -151,6 +153,12 @@ class TrackDeclaration:
         object.__setattr__(self, "supports", tuple(self.supports))
         if not self.layers:
             raise DeclarationError(f"track {self.name!r}: the layer stack is empty; give >= 1 layer")
+        if len(self.layers) > MAX_LAYERS:
+            raise DeclarationError(
+                f"track {self.name!r}: {len(self.layers)} layers; at most {MAX_LAYERS} are allowed "
+                f"(the moving-frame polynomial would have degree up to {4 * len(self.layers)}, "
+                "beyond what the root finder resolves); merge thin layers of one material"
+            )
         if len(self.supports) != len(self.layers):
             raise DeclarationError(
                 f"track {self.name!r}: {len(self.layers)} layers need {len(self.layers)} supports "

@@ -32,7 +32,7 @@ def catalog_files(kind: str) -> list[Path]:
     return sorted((CATALOG / kind).glob("*.toml"))
 
 
-def _declaration(path: Path):
+def declaration_file(path: Path):
     """Parse a declaration file of either kind; returns ``(kind, declaration)``."""
     data = load_toml(path)
     if "layers" in data:
@@ -62,7 +62,7 @@ def render_all() -> dict[str, str]:
     for kind, folder in (("track", "tracks"), ("vehicle", "vehicles")):
         names = []
         for path in catalog_files(folder):
-            _, decl = _declaration(path)
+            _, decl = declaration_file(path)
             if decl.name != path.stem:
                 raise DeclarationError(f"{path}: name {decl.name!r} must match the file name")
             files[f"{folder}/{decl.name}.py"] = module_source(kind, decl)
@@ -123,8 +123,11 @@ def check(folder: Path | None = None) -> list[str]:
 
 def generate_user(path: Path, out: Path) -> Path:
     """Generate one user declaration file into ``out``; returns the written module path."""
-    kind, decl = _declaration(path)
+    kind, decl = declaration_file(path)
+    text = module_source(kind, decl)  # everything that can fail happens before a write
     out.mkdir(parents=True, exist_ok=True)
     target = out / f"{decl.name}.py"
-    target.write_text(module_source(kind, decl))
+    partial = target.with_name(f".{target.name}.partial")
+    partial.write_text(text)
+    partial.replace(target)
     return target

@@ -8,7 +8,7 @@ import sympy as sp
 
 from . import codegen
 from .declarations import TrackDeclaration
-from .track import MEANINGS, UNITS, Omega, TrackOperators, derive_track
+from .track import MEANINGS, UNITS, Omega, TrackOperators, derive_track, support_impedance
 
 
 @dataclass(frozen=True)
@@ -35,15 +35,6 @@ def used_parameters(exprs: list[sp.Expr], order: tuple[str, ...]) -> list[str]:
     return [n for n in order if n in names]
 
 
-def _poly_rows(polys: list[sp.Poly], width: int) -> list[list[sp.Expr]]:
-    """Coefficients highest power first, left-padded with zeros to ``width``."""
-    rows = []
-    for p in polys:
-        c = p.all_coeffs()
-        rows.append([sp.Integer(0)] * (width - len(c)) + c)
-    return rows
-
-
 def horner(expr: sp.Expr, x: sp.Symbol) -> sp.Expr:
     """``expr`` as nested multiplications by ``x`` with coefficients free of ``x``.
 
@@ -58,44 +49,55 @@ def horner(expr: sp.Expr, x: sp.Symbol) -> sp.Expr:
     return out
 
 
+def _coefficient_lists(polys: list[sp.Poly], results: list[str]) -> tuple[str, list[str]]:
+    """Python source of a list of coefficient arrays, one per polynomial, and the rest."""
+    items = []
+    for p in polys:
+        width = p.degree() + 1
+        row, results = results[:width], results[width:]
+        items.append("_stack((" + ", ".join(row) + ",), Omega, v, axis=-1)")
+    return "[" + ", ".join(items) + "]", results
+
+
 def track_source(decl: TrackDeclaration, ops: TrackOperators | None = None) -> str:
     """The generated module text for one track declaration."""
     ops = ops or derive_track(decl)
     order = decl.parameters
-    ratios = list(ops.ratios)
-    forces = list(ops.support_forces)
-    polynomial = None
+    n = ops.n
+    z = [support_impedance(decl, j) for j in range(n)]
+    values = [ops.stack[j, j] for j in range(n)] + [r.denominator for r in ops.layer_rows] + z
+    entries = codegen.code_block(values)
+    res = list(entries.results)
+    entry_rows = {"diagonal": res[:n], "scales": res[n:2 * n], "supports": res[2 * n:]}
+    moving = None
     if decl.foundation.kind != "impedance":
-        nums, den = ops.moving_polynomials()
-        width = max(p.degree() for p in nums) + 1
-        num_rows = _poly_rows(nums, width)
-        den_row = _poly_rows([den], den.degree() + 1)[0]
-        flat = [c for row in num_rows for c in row] + den_row
-        block = codegen.code_block([horner(c, Omega) for c in flat], prefix="_c")
-        n_num = len(flat) - len(den_row)
-        res = list(block.results)
-        polynomial = {
-            "num_degrees": [p.degree() for p in nums],
-            "den_degree": den.degree(),
+        groups = ops.moving_entries()
+        coeffs = [c for group in groups for p in group for c in p.all_coeffs()]
+        block = codegen.code_block([horner(c, Omega) for c in coeffs], prefix="_c")
+        rest = list(block.results)
+        lists = []
+        for group in groups:
+            text, rest = _coefficient_lists(group, rest)
+            lists.append(text)
+        moving = {
             "block": block,
-            "num": [res[i * width:(i + 1) * width] for i in range(len(nums))],
-            "den": res[n_num:],
+            "lists": lists,
+            "degrees": {name: [p.degree() for p in group]
+                        for name, group in zip(("diagonal", "scales", "supports"), groups,
+                                               strict=True)},
         }
-        poly_params = used_parameters(flat, order)
+        moving_params = used_parameters(coeffs, order)
     else:
-        poly_params = []
+        moving_params = []
     return codegen.render(
         "track_module",
         decl=decl,
         digest=decl.digest(),
         parameters=track_parameters(decl),
         impedance=decl.foundation.kind == "impedance",
-        d1=codegen.code_block([ops.D1]),
-        d1_params=used_parameters([ops.D1], order),
-        ratios=codegen.code_block(ratios),
-        ratio_params=used_parameters(ratios, order),
-        forces=codegen.code_block(forces),
-        force_params=used_parameters(forces, order),
-        polynomial=polynomial,
-        poly_params=poly_params,
+        entries=entries,
+        entry_rows=entry_rows,
+        entry_params=used_parameters(values, order),
+        moving=moving,
+        moving_params=moving_params,
     )

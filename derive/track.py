@@ -11,18 +11,22 @@ denominator ``1 + kappa_Q + kappa_QR`` so that every entry is a polynomial in ``
 
     K'(k, omega) w(k, omega) = (1 + kappa_Q1 + kappa_QR1) p(k, omega) e_1 .
 
-Condensing onto the top layer by Cramer's rule gives
+Condensing onto the top layer gives
 
     1 / D1 = w_1 / p = d_1 cof_11(K') / det K',     w_j / w_1 = cof_1j(K') / cof_11(K'),
 
-the paper's eqs. 10–14 for any number of layers.  After ``omega = Omega - v k`` the numerators
-and the common denominator are polynomials in ``k``; their coefficients (expressions in
-``Omega``, ``v`` and the parameters) are what the runtime's residue integration uses.
+the paper's eqs. 10–14 for any number of layers.  ``K'`` is tridiagonal, so its determinant
+and first-row cofactors are continuants (a three-term recurrence) of its entries: sympy
+derives each layer's row once per kind of layer and never expands the stack; after
+``omega = Omega - v k`` every entry is a small polynomial in ``k`` whose coefficients
+(expressions in ``Omega``, ``v`` and the parameters) the generated modules evaluate, and the
+runtime assembles the numerators and the common denominator numerically.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import sympy as sp
 
@@ -177,9 +181,30 @@ def support_impedance(decl: TrackDeclaration, j: int) -> sp.Expr:
     return parameter_symbol(f"k_{s.name}") + sp.I * omega * parameter_symbol(f"c_{s.name}")
 
 
+@cache
+def _generic_row(kind: str, shear: bool, rotary_inertia: bool, shear_rotation: bool) -> LayerRow:
+    """:func:`derive_layer` for a layer named ``_layer``: one derivation per kind and switches."""
+    return derive_layer(Layer("_layer", kind, shear, rotary_inertia, shear_rotation))
+
+
+def layer_row(layer: Layer) -> LayerRow:
+    """``derive_layer(layer)``, derived once per kind and switch setting and renamed."""
+    row = _generic_row(layer.kind, layer.shear, layer.rotary_inertia, layer.shear_rotation)
+    rename = {s: parameter_symbol(s.name.removesuffix("_layer") + layer.name)
+              for s in (row.impedance.free_symbols | row.denominator.free_symbols)
+              if s.name.endswith("__layer")}
+    return LayerRow(impedance=row.impedance.xreplace(rename),
+                    denominator=row.denominator.xreplace(rename))
+
+
 @dataclass(frozen=True)
 class TrackOperators:
     """The derived operators of one track declaration (all sympy expressions).
+
+    The stack matrix ``K'`` is tridiagonal, so nothing here expands a determinant: ``det``,
+    the cofactors and ``D1`` are continuant products and continued fractions of the entries,
+    small to build for any depth (expanding them is what a caller may do for a shallow
+    stack, as the tests do).
 
     Attributes
     ----------
@@ -188,16 +213,53 @@ class TrackOperators:
         Timoshenko denominator; every entry is a polynomial in ``k`` and ``omega``.
     scale : sympy.Expr
         ``d_1 = 1 + kappa_Q1 + kappa_QR1``: the factor on the load in row 1.
-    det, cofactors : sympy.Expr, tuple
-        ``det K'`` and ``cof_1j(K')`` for every layer ``j``.
     """
 
     declaration: TrackDeclaration
     layer_rows: tuple[LayerRow, ...]
     stack: sp.Matrix
-    scale: sp.Expr
-    det: sp.Expr
-    cofactors: tuple[sp.Expr, ...]
+
+    @property
+    def n(self) -> int:
+        return self.stack.shape[0]
+
+    @property
+    def scale(self) -> sp.Expr:
+        return self.layer_rows[0].denominator
+
+    @property
+    def coupling(self) -> tuple[sp.Expr, ...]:
+        """``K'_{j,j+1} K'_{j+1,j} = z_j^2 d_j d_{j+1}``: the products the continuant needs."""
+        K = self.stack
+        return tuple(K[j, j + 1] * K[j + 1, j] for j in range(self.n - 1))
+
+    @property
+    def trailing_minors(self) -> tuple[sp.Expr, ...]:
+        """``phi_j = det K'[j:, j:]`` for ``j = 0 .. n`` (``phi_n = 1``), unexpanded.
+
+        The three-term (continuant) recurrence of a tridiagonal matrix:
+        ``phi_j = K'_jj phi_{j+1} - K'_{j,j+1} K'_{j+1,j} phi_{j+2}``.
+        """
+        phi = [sp.Integer(1), sp.Integer(0)]  # phi_n, phi_{n+1}
+        q = self.coupling
+        for j in range(self.n - 1, -1, -1):
+            phi.insert(0, self.stack[j, j] * phi[0] - (q[j] * phi[1] if j < self.n - 1 else 0))
+        return tuple(phi[:-1])
+
+    @property
+    def det(self) -> sp.Expr:
+        return self.trailing_minors[0]
+
+    @property
+    def cofactors(self) -> tuple[sp.Expr, ...]:
+        """``cof_1j(K') = prod_{l<j} (-K'_{l+1,l}) phi_{j+1}`` for every layer ``j``."""
+        phi = self.trailing_minors
+        out, lower = [], sp.Integer(1)
+        for j in range(self.n):
+            if j:
+                lower = lower * -self.stack[j, j - 1]
+            out.append(lower * phi[j + 1])
+        return tuple(out)
 
     @property
     def D1(self) -> sp.Expr:
@@ -215,13 +277,16 @@ class TrackOperators:
         r = (*self.ratios, sp.Integer(0))
         return tuple(
             support_impedance(self.declaration, j) * (r[j] - r[j + 1])
-            for j in range(len(self.declaration.layers))
+            for j in range(self.n)
         )
 
-    def moving_polynomials(self) -> tuple[list[sp.Poly], sp.Poly]:
-        """Numerators of ``w_j / p`` and their common denominator as polynomials in ``k``.
+    def moving_entries(self) -> tuple[list[sp.Poly], list[sp.Poly], list[sp.Poly]]:
+        """The stack's pieces as polynomials in ``k`` in the moving frame ``omega = Omega - v k``.
 
-        Substitutes ``omega = Omega - v k`` (the moving frame, eq. 30).  Raises
+        Returns ``(diagonal, scales, supports)``: ``K'_jj`` and ``d_j`` for every layer and the
+        impedance ``z_j`` of every support between two layers.  The off-diagonal entries are
+        ``K'_{j,j+1} = -z_j d_j`` and ``K'_{j+1,j} = -z_j d_{j+1}``; the runtime assembles the
+        determinant and the cofactors from these (``runtime/stack.py``).  Raises
         ``ValueError`` for a track with a run-time foundation impedance, whose ``1/D1`` is
         not rational in ``k``.
         """
@@ -231,15 +296,32 @@ class TrackOperators:
                 "1/D1 is not a rational function of k; use adaptive quadrature"
             )
         sub = {omega: Omega - v * k}
+
+        def poly(e: sp.Expr) -> sp.Poly:
+            return sp.Poly(sp.expand(sp.sympify(e).subs(sub)), k)
+
+        diagonal = [poly(self.stack[j, j]) for j in range(self.n)]
+        scales = [poly(r.denominator) for r in self.layer_rows]
+        supports = [poly(support_impedance(self.declaration, j)) for j in range(self.n - 1)]
+        return diagonal, scales, supports
+
+    def moving_polynomials(self) -> tuple[list[sp.Poly], sp.Poly]:
+        """Numerators of ``w_j / p`` and their common denominator, expanded in ``k``.
+
+        Expands the continuant: cheap for the catalog's shallow stacks, exponential in the
+        depth.  The oracle of the tests; the generated modules carry :meth:`moving_entries`.
+        """
+        self.moving_entries()  # the same refusal for a run-time foundation
+        sub = {omega: Omega - v * k}
         den = sp.Poly(sp.expand(self.det.subs(sub)), k)
         nums = [sp.Poly(sp.expand((self.scale * c).subs(sub)), k) for c in self.cofactors]
         return nums, den
 
 
 def derive_track(decl: TrackDeclaration) -> TrackOperators:
-    """Derive all transformed operators of a declared layer stack."""
-    rows = tuple(derive_layer(layer) for layer in decl.layers)
-    n = len(rows)
+    """Derive the transformed stack of a declared layer stack (per layer, never expanded)."""
+    n = len(decl.layers)
+    rows = tuple(layer_row(layer) for layer in decl.layers)
     z = [support_impedance(decl, j) for j in range(n)]
     K = sp.zeros(n, n)
     for j, row in enumerate(rows):
@@ -251,10 +333,4 @@ def derive_track(decl: TrackDeclaration) -> TrackOperators:
             K[j, j - 1] = sp.expand(-z[j - 1] * d)
         if j < n - 1:
             K[j, j + 1] = sp.expand(-z[j] * d)
-    det = K.det(method="berkowitz")
-    cofactors = tuple(K.cofactor(0, j, method="berkowitz") if n > 1 else sp.Integer(1)
-                      for j in range(n))
-    return TrackOperators(
-        declaration=decl, layer_rows=rows, stack=K, scale=rows[0].denominator,
-        det=det, cofactors=cofactors,
-    )
+    return TrackOperators(declaration=decl, layer_rows=rows, stack=K)

@@ -5,8 +5,8 @@ and what to output.  SI units throughout, half track (one rail), the conventions
 ``../shared/design.md``.  Every key is listed below; unknown keys are errors::
 
     [track]
-    model = "slab_track"              # catalog name, a generated .py module, or a declaration
-                                      # .toml (derived on the fly; needs the 'derive' extra)
+    model = "slab_track"              # catalog name, or a declaration .toml (derived once,
+                                      # then taken from the per-user derivation cache)
     parameters = "slab_track_paper"   # preset name, or path to a parameter file (.toml)
     [track.overrides]                 # optional: any parameter of the set by name, SI units
     c_pad = 5.0e4
@@ -64,7 +64,6 @@ the file, the key, the value and what is allowed.
 from __future__ import annotations
 
 import math
-import tempfile
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -72,6 +71,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fourtrack import declared
 from fourtrack.runtime.contact import hertz_stiffness
 from fourtrack.runtime.irregularity import (
     CosineDip,
@@ -382,21 +382,17 @@ def _wheel_irregularities(r: _Reader, data: Mapping, train: Train) -> dict:
 
 
 def _model(r: _Reader, value: object, where: str) -> str:
-    """A catalog name, a generated ``.py`` module, or a declaration ``.toml`` (derived now)."""
+    """A catalog name or a declaration ``.toml`` (derived once into the cache)."""
     name = r.path_or_name(value, where, "model")
+    if name.endswith(".py"):
+        raise r.fail(where, f"model = {value!r}: a scenario does not import .py modules (they "
+                            "run code); give the declaration .toml the module came from, or a "
+                            "catalog name")
     if not name.endswith(".toml"):
         return name
     try:
-        from fourtrack.derive import generate
-        from fourtrack.derive.declarations import DeclarationError
-    except ImportError:
-        raise r.fail(where, f"model = {value!r} is a declaration: deriving it needs the "
-                            "'derive' extra (pip install 'fourtrack[derive]'), or run "
-                            "`fourtrack generate` on it and give the .py module") from None
-    out = Path(tempfile.mkdtemp(prefix="fourtrack-model-"))
-    try:
-        return str(generate.generate_user(Path(name), out))
-    except (DeclarationError, OSError) as exc:
+        return str(declared.module_path(Path(name)))
+    except ModelError as exc:
         raise r.fail(where, f"model = {value!r}: {exc}") from None
 
 

@@ -10,6 +10,7 @@ TRACKS: dict[str, tuple[str, str]] = {
     "rail_euler": ("fourtrack.generated.tracks.rail_euler", "Euler-Bernoulli rail on a Kelvin-Voigt foundation (the paper's eq. 43)"),
     "rail_timoshenko": ("fourtrack.generated.tracks.rail_timoshenko", 'Timoshenko rail on a Kelvin-Voigt foundation'),
     "slab_track": ("fourtrack.generated.tracks.slab_track", "Timoshenko rail on pads on a Timoshenko slab on a Winkler subgrade (the paper's Fig. 1a)"),
+    "slab_track_hbl": ("fourtrack.generated.tracks.slab_track_hbl", 'Timoshenko rail on pads on a concrete slab on a hydraulically bound layer on a frost protection layer on the subgrade (German slab track build-up)'),
 }
 
 VEHICLES: dict[str, tuple[str, str]] = {

@@ -5,6 +5,12 @@ undamped track (every ``c_*`` set to zero), ``D1(k, omega = -v k) = 0`` then has
 ``k``.  The critical speeds are the speeds at which real roots first appear (the minima of
 the phase velocity of each dispersion branch).  For an Euler–Bernoulli beam on a Winkler
 foundation the lowest is ``(4 k EI / rhoA^2)^(1/4)``.
+
+A ``mass`` layer (smeared sleepers, a ballast mass) has no bending stiffness: its local
+resonance ``omega_0 = sqrt(k_above + k_below) / m`` is a flat dispersion branch that the
+line ``omega = v k`` crosses at every speed (at ``k = omega_0 / v``).  Those real roots are
+present from the lowest speed on; they are not critical speeds of the beams, and the count
+starts above them.  :func:`local_resonances` gives their frequencies.
 """
 
 from __future__ import annotations
@@ -14,7 +20,8 @@ from types import ModuleType
 
 import numpy as np
 
-from .receptance import scaled_roots
+from . import roots as _roots
+from . import stack
 
 
 def _undamped(module: ModuleType, params: Mapping[str, float]) -> dict[str, float]:
@@ -23,11 +30,32 @@ def _undamped(module: ModuleType, params: Mapping[str, float]) -> dict[str, floa
 
 
 def _n_real_roots(module: ModuleType, params: Mapping[str, float], v: np.ndarray) -> np.ndarray:
-    _, den = module.polynomial_coefficients(np.zeros_like(v), v, params)
-    s = scaled_roots(den)
+    ms = stack.MovingStack.of(module, np.zeros_like(v), v, params)
+    den = ms.expanded()[1]
+    guess = _roots.companion_roots(den)
+    # polish on the continued fraction's values; keep the companion roots where the
+    # iteration does not settle (a double root at a touching speed converges slowly)
+    polished, ok = _roots.aberth(ms.log_derivative, guess)
+    s = np.where(ok[:, None], polished, guess)
     # A real polynomial: roots are real or come in conjugate pairs; a double root at the
     # touching speed splits by ~sqrt(eps), hence the loose tolerance.
     return np.sum(np.abs(s.imag) <= 1e-6 * np.abs(s), axis=-1)
+
+
+def local_resonances(module: ModuleType, params: Mapping[str, float]) -> dict[str, float]:
+    """Frequencies (Hz) ``sqrt((k_above + k_below) / m) / (2 pi)`` of the ``mass`` layers.
+
+    The undamped local resonance of each mass layer with the layers next to it held.
+    """
+    out = {}
+    supports = module.SUPPORTS
+    for j, (name, kind) in enumerate(zip(module.LAYERS, module.LAYER_KINDS, strict=True)):
+        if kind != "mass":
+            continue
+        springs = [f"k_{supports[i]}" for i in (j - 1, j) if 0 <= i]
+        k = sum(float(params.get(s, 0.0)) for s in springs)
+        out[name] = float(np.sqrt(k / float(params[f"rhoA_{name}"])) / (2 * np.pi))
+    return out
 
 
 def critical_speeds(module: ModuleType, params: Mapping[str, float], v_max: float = 2000.0,
@@ -35,17 +63,19 @@ def critical_speeds(module: ModuleType, params: Mapping[str, float], v_max: floa
     """Speeds (m/s) at which the undamped track's moving-load problem becomes resonant.
 
     Scans ``0 < v <= v_max`` and refines every speed at which the number of real roots of
-    ``D1(k, -v k)`` increases by bisection to 1e-9 relative.  Ascending; empty if none.
+    ``D1(k, -v k)`` increases by bisection to 1e-9 relative.  Real roots present already at the
+    lowest speed (the mass layers' local resonances) are not counted.  Ascending; empty if
+    none.
     """
     p = _undamped(module, params)
     v = np.linspace(v_max / n_grid, v_max, n_grid)
     count = _n_real_roots(module, p, v)
     jumps = np.nonzero(np.diff(count) > 0)[0]
-    if count[0] > 0:
-        raise ValueError("the undamped track has real poles already at the lowest speed scanned")
     lo, hi = v[jumps], v[jumps + 1]
     target = count[jumps]
     for _ in range(60):
+        if lo.size == 0:
+            break
         mid = 0.5 * (lo + hi)
         above = _n_real_roots(module, p, mid) > target
         hi = np.where(above, mid, hi)

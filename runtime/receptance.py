@@ -7,21 +7,21 @@ a distance ``xi`` ahead of the load with
 
 (``j = 0`` is the rail).  It gives the paper's receptance ``alpha(Omega, v) = 2 pi G_0(0)``
 (eq. 33), the track matrix ``A_ij = G_0(l_j - l_i)`` (eq. 40), the rail deflection at fixed
-points, the lower layers through the generated layer ratios, and the moving dead load (eq. 22,
+points, the lower layers through the stack's layer ratios, and the moving dead load (eq. 22,
 ``Omega = 0``).
 
 Two independent methods:
 
 ``residues`` (the fast path)
     ``w_j/p = num_j(k) / den(k)`` is rational in ``k`` with ``deg den - deg num_j >= 2``.  The
-    roots of ``den`` for all frequencies at once (companion eigenvalues at every
-    ``STRIDE``-th frequency, Newton continuation in between with a checked fallback, on the
-    scaled polynomial) give ``G_j`` exactly by residues, closing the contour
-    in the upper half-plane for ``xi >= 0`` and in the lower one for ``xi < 0`` (at ``xi = 0``
-    the arc vanishes by the degree condition).  Accuracy: about ``1e-13`` relative to
-    ``max |G|`` for the catalog tracks from 0 to 2 kHz and 0 to 160 m/s (tested against
-    30-digit mpmath quadrature to 1e-10); it degrades only when poles approach the real axis
-    (nearly undamped tracks).
+    roots of ``den`` for all frequencies at once (``runtime/stack.py``, ``runtime/roots.py``:
+    continued across frequencies; for deep stacks polished on the continued fraction's values
+    and with residues from the twisted factorisation of the stack) give ``G_j`` exactly by
+    residues, closing the contour in the upper half-plane for ``xi >= 0`` and in the lower one
+    for ``xi < 0`` (at ``xi = 0`` the arc vanishes by the degree condition).  Accuracy: about
+    ``1e-13`` relative to ``max |G|`` for the catalog tracks and for stacks of 4 and 8 layers
+    from 0 to 2 kHz and 0 to 160 m/s (tested against 30-digit mpmath quadrature to 1e-10); it
+    degrades only when poles approach the real axis (nearly undamped tracks).
 ``quadrature``
     Adaptive quadrature (``scipy.integrate.quad_vec``) over real ``k``, vectorized over
     ``Omega``, for checking and for kernels that are not rational (a foundation impedance
@@ -41,125 +41,14 @@ from types import ModuleType
 
 import numpy as np
 
+from . import stack
+
 #: Poles with ``|Im k| <= REAL_AXIS_TOL * |k|`` count as real (undamped track).
 REAL_AXIS_TOL = 1e-12
 
 
 class TrackIntegralError(ValueError):
     """The wavenumber integral is not defined (poles on the real axis) for these inputs."""
-
-
-def _newton(coeffs: np.ndarray, roots: np.ndarray, steps: int, rtol: float = 0.0
-            ) -> tuple[np.ndarray, np.ndarray]:
-    """Up to ``steps`` Newton steps on every root of ``coeffs`` (N, n+1), highest first.
-
-    With ``rtol > 0`` a polynomial leaves the iteration once all its steps are below
-    ``rtol`` times its largest root.  Returns the roots and the last step of each.
-    """
-    n = coeffs.shape[-1] - 1
-    roots = np.array(roots, dtype=complex)
-    step = np.zeros_like(roots)
-    active = np.arange(roots.shape[0])
-    tol = rtol * np.abs(roots).max(axis=1, keepdims=True)
-    for _ in range(steps):
-        z, c = roots[active], coeffs[active]
-        # p and p' together by Horner
-        p = np.repeat(c[:, :1], n, axis=1).astype(complex)
-        dp = np.zeros_like(p)
-        for i in range(1, n + 1):
-            dp = dp * z + p
-            p = p * z + c[:, i, None]
-        d = np.where(dp != 0, p / np.where(dp != 0, dp, 1), 0)
-        roots[active] = z - d
-        step[active] = d
-        if rtol:
-            busy = np.any(np.abs(d) > tol[active], axis=1)
-            active = active[busy]
-            if active.size == 0:
-                break
-    return roots, step
-
-
-def _eig_roots(coeffs: np.ndarray) -> np.ndarray:
-    """Roots as companion eigenvalues (one LAPACK call per polynomial), Newton-polished."""
-    n = coeffs.shape[-1] - 1
-    monic = coeffs[..., 1:] / coeffs[..., :1]
-    companion = np.zeros(coeffs.shape[:-1] + (n, n), dtype=complex)
-    companion[..., 0, :] = -monic
-    idx = np.arange(n - 1)
-    companion[..., idx + 1, idx] = 1.0
-    # two Newton steps on the original polynomial remove the eigensolver's backward error
-    roots = np.linalg.eigvals(companion)
-    flat = roots.reshape(-1, n)
-    return _newton(coeffs.reshape(-1, n + 1), flat, 2)[0].reshape(roots.shape)
-
-
-#: Frequencies between the companion solves of the continuation (see :func:`_roots`).
-STRIDE = 32
-
-
-def _roots(coeffs: np.ndarray) -> np.ndarray:
-    """Roots of many monic, well-scaled polynomials ``coeffs`` (..., n+1), highest first.
-
-    Along a long first axis (frequencies, where the roots move continuously) the roots are
-    continued: companion eigenvalues every ``STRIDE`` polynomials, Newton for the others from
-    guesses interpolated between the solved neighbours, all at once.  A polynomial whose iteration did not
-    converge to ``n`` distinct roots that add up to ``-a_{n-1}`` (Vieta) falls back to its
-    own companion solve, so the result never depends on the guesses.
-    """
-    N, n = coeffs.shape[0] if coeffs.ndim == 2 else 0, coeffs.shape[-1] - 1
-    if N < 4 * STRIDE or n < 2:
-        return _eig_roots(coeffs)
-    solved = np.arange(0, N, STRIDE)
-    if solved[-1] != N - 1:
-        solved = np.append(solved, N - 1)
-    anchors = _eig_roots(coeffs[solved])
-    # guesses: linear interpolation between neighbouring anchors whose roots pair up one to
-    # one by proximity; the nearest anchor where they do not
-    left, right = anchors[:-1], anchors[1:]
-    pair = np.abs(left[:, :, None] - right[:, None, :]).argmin(axis=2)
-    matched = np.take_along_axis(right, pair, axis=1)
-    one_to_one = np.all(np.sort(pair, axis=1) == np.arange(n), axis=1)
-    q = np.arange(N)
-    seg = np.clip(np.searchsorted(solved, q, side="right") - 1, 0, solved.size - 2)
-    frac = ((q - solved[seg]) / (solved[seg + 1] - solved[seg]))[:, None]
-    nearest = np.where(frac < 0.5, left[seg], right[seg])
-    guess = np.where(one_to_one[seg][:, None], left[seg] + frac * (matched[seg] - left[seg]),
-                     nearest)
-    roots, step = _newton(coeffs, guess, 8, rtol=1e-14)
-    scale = np.abs(roots).max(axis=1)
-    gap = np.abs(roots[:, :, None] - roots[:, None, :])
-    gap[:, np.arange(n), np.arange(n)] = np.inf
-    ok = (np.all(np.abs(step) <= 1e-12 * scale[:, None], axis=1)
-          & (gap.min(axis=(1, 2)) > 1e-8 * scale)
-          & (np.abs(roots.sum(axis=1) + coeffs[:, 1]) <= 1e-11 * np.abs(roots).sum(axis=1)))
-    ok[solved] = True
-    if not np.all(ok):
-        roots[~ok] = _eig_roots(coeffs[~ok])
-    roots[solved] = anchors
-    return roots
-
-
-def scaled_roots(den: np.ndarray) -> np.ndarray:
-    """Roots in ``k`` of many polynomials ``den`` (..., n+1), highest power first.
-
-    Scales ``k = k0 s`` so that the scaled polynomial has leading and constant coefficients of
-    equal magnitude: the roots are then O(1) and the companion eigenvalues well conditioned.
-    """
-    n = den.shape[-1] - 1
-    k0 = (np.abs(den[..., -1]) / np.abs(den[..., 0])) ** (1.0 / n)
-    k0 = np.where(np.isfinite(k0) & (k0 > 0), k0, 1.0)
-    scaled = den * k0[..., None] ** np.arange(n, -1, -1)
-    return _roots(scaled / scaled[..., :1]) * k0[..., None]
-
-
-def _polyval(coeffs: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Horner evaluation; ``coeffs`` (..., n+1) broadcast against ``x`` (..., m)."""
-    out = np.zeros(np.broadcast_shapes(coeffs.shape[:-1], x.shape[:-1]) + x.shape[-1:],
-                   dtype=complex)
-    for i in range(coeffs.shape[-1]):
-        out = out * x + coeffs[..., i, None]
-    return out
 
 
 @dataclass(frozen=True)
@@ -219,19 +108,20 @@ def pole_expansion(module: ModuleType, params: Mapping[str, float], Omega: np.nd
     Omega = np.atleast_1d(np.asarray(Omega))   # real, or complex (exponential window)
     Omega = Omega.astype(complex if np.iscomplexobj(Omega) else float)
     # v as a scalar: the coefficients of the powers of Omega are then scalars
-    num, den = module.polynomial_coefficients(Omega, float(v), params)
+    ms = stack.MovingStack.of(module, Omega, float(v), params)
     # Leading coefficients that vanish identically for these inputs (e.g. the terms of the
-    # mass layers that carry v^2 at v = 0) lower the degree: drop them.
+    # mass layers that carry v^2 at v = 0) lower the degree; they vanish exactly, at every
+    # frequency, so a few spread frequencies show them.
+    probe = np.unique(np.linspace(0, Omega.size - 1, 5).astype(int))
+    num, den = ms.rows(probe).expanded()
     lead = int(np.argmax(np.any(den != 0, axis=0)))
-    den = den[:, lead:]
-    cut = max(0, num.shape[-1] - den.shape[-1] + 2)
+    degree = den.shape[-1] - 1 - lead
+    cut = max(0, num.shape[-1] - degree + 1)
     if np.any(num[..., :cut] != 0):
         raise TrackIntegralError(
             f"at v = {float(v):g} m/s the kernel w/p does not decay like 1/k^2 (numerator "
             "degree too high for the denominator): the wavenumber integral diverges")
-    num = num[..., max(0, num.shape[-1] - den.shape[-1]):]
-    n = den.shape[-1] - 1
-    roots = scaled_roots(den)
+    roots, residues = ms.poles(degree)
     near_real = np.abs(roots.imag) <= REAL_AXIS_TOL * np.abs(roots)
     if np.any(near_real):
         i = int(np.argmax(near_real.any(axis=-1)))
@@ -241,12 +131,6 @@ def pole_expansion(module: ModuleType, params: Mapping[str, float], Omega: np.nd
             f"{roots[i][near_real[i]].real[0]:.6g} rad/m): the track is undamped there or the "
             "speed is at a critical speed; give every Kelvin-Voigt layer some damping"
         )
-    # den'(r) = lead * prod_{q != r} (r - r_q): from the roots, accurate even where the
-    # coefficients are large and cancel.
-    diff = roots[:, :, None] - roots[:, None, :]
-    diff[:, np.arange(n), np.arange(n)] = 1.0
-    dden = den[:, :1] * np.prod(diff, axis=-1)
-    residues = _polyval(num, roots[None]) / dden[None]
     return PoleExpansion(roots=roots, residues=residues)
 
 
@@ -292,9 +176,9 @@ def greens_function_quad(
 
     def kernel(k, with_phase=True):
         w = Omega - v * k
-        args = (k, w, params) + tuple(f(k, w) for f in extra)
-        ratio = module.layer_ratios(*args)[layer] if layer else 1.0
-        val = ratio / module.D1(*args)
+        args = (module, k, w, params) + tuple(f(k, w) for f in extra)
+        d1, ratios, _ = stack.condensed(*args)
+        val = ratios[layer] / d1
         return val * np.exp(1j * k * xi) if with_phase else val
 
     def stacked(k):

@@ -11,7 +11,7 @@ from types import ModuleType
 import numpy as np
 
 from . import receptance as _rec
-from .critical import critical_speeds
+from .critical import critical_speeds, local_resonances
 from .models import load_track
 from .parameters import ParameterSet, resolve_parameters
 
@@ -55,7 +55,19 @@ class Track:
         return critical_speeds(self.module, self.params)
 
     def check_speed(self, v: float) -> None:
-        """Warn (:class:`CriticalSpeedWarning`) when ``v`` is at or above a critical speed."""
+        """Warn (:class:`CriticalSpeedWarning`) when ``v`` is at or above a critical speed.
+
+        A track with ``mass`` layers also warns, once per track, that their local resonances
+        are crossed by the moving load (:class:`LocalResonanceWarning`).
+        """
+        resonances = local_resonances(self.module, self.params)
+        if resonances and v and not self.__dict__.get("_resonance_warned"):
+            self.__dict__["_resonance_warned"] = True
+            listed = ", ".join(f"{n} {f:.4g} Hz" for n, f in resonances.items())
+            warnings.warn(LocalResonanceWarning(
+                f"the mass layers' local resonances ({listed}) are crossed by the moving "
+                f"load at k = 2 pi f / v (v = {abs(v):g} m/s): near those wavenumbers the "
+                "response is governed by the layers' damping"), stacklevel=3)
         vc = self._critical_speeds
         if vc.size and abs(v) >= vc[0]:
             warnings.warn(CriticalSpeedWarning(
@@ -67,3 +79,7 @@ class Track:
 
 class CriticalSpeedWarning(UserWarning):
     """A vehicle runs at or above a critical speed of the track."""
+
+
+class LocalResonanceWarning(UserWarning):
+    """A moving load crosses the local resonance of a mass layer (no bending stiffness)."""

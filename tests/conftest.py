@@ -2,8 +2,23 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
+
+
+@pytest.fixture(autouse=True, scope="session")
+def derivation_cache(tmp_path_factory):
+    """Derived user modules go to a fresh cache, not the user's (subprocesses inherit it)."""
+    folder = tmp_path_factory.mktemp("fourtrack-cache")
+    old = os.environ.get("FOURTRACK_CACHE")
+    os.environ["FOURTRACK_CACHE"] = str(folder)
+    yield folder
+    if old is None:
+        os.environ.pop("FOURTRACK_CACHE", None)
+    else:
+        os.environ["FOURTRACK_CACHE"] = old
 
 
 @pytest.fixture

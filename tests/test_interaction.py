@@ -175,14 +175,16 @@ def test_contact_spring_user_vehicle(slab, tmp_path):
     """A user-declared quarter car with a linear contact spring, generated into its own
     folder: as k_H grows its contact forces tend to those of the catalog quarter car, and
     with a soft k_H the contact force at high frequency drops (the spring isolates)."""
-    from fourtrack.derive.generate import CATALOG, generate_user
+    from fourtrack.declared import module_path
+    from fourtrack.derive.generate import CATALOG
 
     text = (CATALOG / "vehicles" / "quarter_car_3dof.toml").read_text()
     text = text.replace('name = "quarter_car_3dof"', 'name = "quarter_car_hertz"')
     text = text.replace('mass = "m_w"', 'mass = "m_w"\ncontact_spring = true')
     decl = tmp_path / "quarter_car_hertz.toml"
     decl.write_text(text)
-    module_path = generate_user(decl, tmp_path / "gen")
+    path = module_path(decl)  # derived into the cache; a second call derives nothing
+    assert module_path(decl) == path and path.stat().st_size > 0
     base = dict(Vehicle.from_catalog("quarter_car_3dof", "quarter_car_3dof_paper").params)
     Om = 2 * np.pi * np.linspace(1.0, 1500.0, 300)
     dw = CosineDip(-1, 2, 1e-3).spectrum(Om / V) / V
@@ -190,7 +192,7 @@ def test_contact_spring_user_vehicle(slab, tmp_path):
                            V, Om, dw).force
     forces = {}
     for kH in (1e13, 1e8):
-        veh = Vehicle.from_catalog(module_path, {**base, "k_H_wheel": kH})
+        veh = Vehicle.from_catalog(path, {**base, "k_H_wheel": kH})
         assert veh.module.DOFS[-1] == "wheel.contact"
         forces[kH] = contact_response(slab, Train((veh,)), V, Om, dw).force
     assert np.abs(forces[1e13] - ref).max() < 1e-3 * np.abs(ref).max()

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy import integrate
 
+from fourtrack.runtime import stack
 from fourtrack.runtime.interaction import contact_response
 from fourtrack.runtime.irregularity import Harmonic
 from fourtrack.runtime.receptance import PoleExpansion
@@ -27,8 +28,8 @@ def track_dissipation(track, N, positions, Omega, v):
     def integrand(k):
         w = Omega - v * k
         load = np.abs(np.sum(N * np.exp(1j * k * positions))) ** 2
-        R = np.append(mod.layer_ratios(k, w, p), 0.0)
-        D = mod.D1(k, w, p)
+        R = np.append(stack.layer_ratios(mod, k, w, p), 0.0)
+        D = stack.D1(mod, k, w, p)
         rel = np.abs((R[:-1] - R[1:]) / D) ** 2
         c = np.array([p[f"c_{s}"] for s in mod.SUPPORTS])
         return 0.5 * w**2 * load * np.sum(c * rel) / (2 * np.pi)

@@ -6,6 +6,7 @@ import mpmath as mp
 import numpy as np
 import pytest
 
+from fourtrack.runtime import stack
 from fourtrack.runtime.receptance import TrackIntegralError, greens_function_quad
 from fourtrack.runtime.track import Track
 
@@ -33,8 +34,8 @@ def mp_green(track, xi, Omega, v, layer=0, dps=30):
     residue code: the integrand is the generated rational kernel, the breakpoints are the
     real parts of its poles found by mpmath.polyroots."""
     with mp.workdps(dps):
-        num, den = track.module.polynomial_coefficients(np.array([Omega]), np.array([float(v)]),
-                                                        track.params)
+        num, den = stack.polynomial_coefficients(track.module, np.array([Omega]),
+                                                 np.array([float(v)]), track.params)
         nc = [mp.mpc(complex(c)) for c in num[layer, 0]]
         dc = [mp.mpc(complex(c)) for c in np.trim_zeros(den[0], "f")]
         poles = mp.polyroots(dc, maxsteps=200, extraprec=200)

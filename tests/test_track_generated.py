@@ -9,6 +9,7 @@ import sympy as sp
 from fourtrack.derive.declarations import load_track
 from fourtrack.derive.generate import CATALOG
 from fourtrack.derive.track import derive_track, k, omega
+from fourtrack.runtime import stack
 from fourtrack.runtime.models import load_track as load_track_module
 
 CATALOG_TRACKS = sorted(p.stem for p in (CATALOG / "tracks").glob("*.toml"))
@@ -44,13 +45,13 @@ def test_generated_functions_equal_sympy(derived, rng):
     args = (k, omega, *syms)
     vals = (kk, ww, *params.values())
     ref_d1 = sp.lambdify(args, ops.D1, "numpy")(*vals)
-    np.testing.assert_allclose(mod.D1(kk, ww, params), ref_d1, rtol=1e-12)
+    np.testing.assert_allclose(stack.D1(mod, kk, ww, params), ref_d1, rtol=1e-12)
     for j, r in enumerate(ops.ratios):
         ref = np.broadcast_to(sp.lambdify(args, r, "numpy")(*vals), kk.shape)
-        np.testing.assert_allclose(mod.layer_ratios(kk, ww, params)[j], ref, rtol=1e-12, atol=0)
+        np.testing.assert_allclose(stack.layer_ratios(mod, kk, ww, params)[j], ref, rtol=1e-12, atol=0)
     for j, f in enumerate(ops.support_forces):
         ref = np.broadcast_to(sp.lambdify(args, f, "numpy")(*vals), kk.shape)
-        np.testing.assert_allclose(mod.support_forces(kk, ww, params)[j], ref, rtol=1e-11)
+        np.testing.assert_allclose(stack.support_forces(mod, kk, ww, params)[j], ref, rtol=1e-11)
 
 
 def test_polynomials_equal_layer_receptances(derived, rng):
@@ -60,18 +61,19 @@ def test_polynomials_equal_layer_receptances(derived, rng):
     Om = rng.uniform(0, 2 * np.pi * 2000, 40)
     vv = rng.uniform(0, 160, 40)
     kk = rng.uniform(-6, 6, 40)
-    num, den = mod.polynomial_coefficients(Om, vv, params)
-    assert den.shape == (40, mod.DENOMINATOR_DEGREE + 1)
-    assert num.shape == (len(mod.LAYERS), 40, max(mod.NUMERATOR_DEGREES) + 1)
+    num, den = stack.polynomial_coefficients(mod, Om, vv, params)
+    num_degrees, den_degree = stack.degrees(mod)
+    assert den.shape == (40, den_degree + 1)
+    assert num.shape == (len(mod.LAYERS), 40, max(num_degrees) + 1)
     ww = Om - vv * kk
-    want = mod.layer_ratios(kk, ww, params) / mod.D1(kk, ww, params)
+    want = stack.layer_ratios(mod, kk, ww, params) / stack.D1(mod, kk, ww, params)
     got = np.array([
         [np.polyval(num[j, i], kk[i]) / np.polyval(den[i], kk[i]) for i in range(40)]
         for j in range(len(mod.LAYERS))
     ])
     np.testing.assert_allclose(got, want, rtol=1e-10)
     # the decay that makes every k-integral converge: at least two degrees
-    assert mod.DENOMINATOR_DEGREE - max(mod.NUMERATOR_DEGREES) >= 2
+    assert den_degree - max(num_degrees) >= 2
 
 
 def test_generated_functions_broadcast(derived, rng):
@@ -79,10 +81,10 @@ def test_generated_functions_broadcast(derived, rng):
     params = random_params(mod, rng)
     kk = np.linspace(-3, 3, 7)[:, None]
     ww = np.linspace(0, 1e3, 5)[None, :]
-    assert mod.D1(kk, ww, params).shape == (7, 5)
-    assert mod.layer_ratios(kk, ww, params).shape == (len(mod.LAYERS), 7, 5)
-    num, den = mod.polynomial_coefficients(np.zeros((3, 1)), np.ones((1, 4)), params)
-    assert den.shape == (3, 4, mod.DENOMINATOR_DEGREE + 1)
+    assert stack.D1(mod, kk, ww, params).shape == (7, 5)
+    assert stack.layer_ratios(mod, kk, ww, params).shape == (len(mod.LAYERS), 7, 5)
+    num, den = stack.polynomial_coefficients(mod, np.zeros((3, 1)), np.ones((1, 4)), params)
+    assert den.shape == (3, 4, stack.degrees(mod)[1] + 1)
 
 
 def test_impedance_foundation_user_module(tmp_path, rng):
@@ -96,7 +98,7 @@ def test_impedance_foundation_user_module(tmp_path, rng):
     from fourtrack.cli import main
 
     assert main(["generate", str(decl_file), "--out", str(tmp_path / "gen")]) == 0
-    mod = load_track_module(tmp_path / "gen" / "my_track.py")
+    mod = load_track_module(tmp_path / "gen" / "my_track.py", trusted=True)
     assert mod.FOUNDATION == "impedance" and "k_ground" not in mod.PARAMETERS
     params = random_params(mod, rng)
     kk, ww = rng.uniform(-5, 5, 10), rng.uniform(0, 1e4, 10)
@@ -105,6 +107,6 @@ def test_impedance_foundation_user_module(tmp_path, rng):
     B1 = params["EI_rail"] * kk**4 - ww**2 * params["rhoA_rail"]
     B2 = params["EI_slab"] * kk**4 - ww**2 * params["rhoA_slab"]
     want = B1 + zp * (B2 + zf) / (B2 + zf + zp)   # rail on pad in series with (slab + ground)
-    np.testing.assert_allclose(mod.D1(kk, ww, params, zf), want, rtol=1e-12)
+    np.testing.assert_allclose(stack.D1(mod, kk, ww, params, zf), want, rtol=1e-12)
     with pytest.raises(NotImplementedError, match="adaptive quadrature"):
-        mod.polynomial_coefficients(ww, 0 * ww, params)
+        stack.polynomial_coefficients(mod, ww, 0 * ww, params)

@@ -3,15 +3,19 @@
 # track: ballasted_track (declaration hash 6a48333e6382101d)
 # Regenerate with `fourtrack generate`; CI runs `fourtrack generate --check`.
 # ----------------------------------------------------------------------------
-"""Transformed operators of the track ``ballasted_track``: Timoshenko rail on pads on smeared sleepers on ballast on a Winkler subgrade (continuous Fig. 1b).
+"""Transformed stack of the track ``ballasted_track``: Timoshenko rail on pads on smeared sleepers on ballast on a Winkler subgrade (continuous Fig. 1b).
 
 Layers, top first: rail (timoshenko), sleeper (mass), ballast (mass).
 Supports, under each layer: pad (kelvin_voigt), ballast_bed (kelvin_voigt), subgrade (kelvin_voigt).
 
-All functions take numpy arrays that broadcast against each other: ``k`` in rad/m,
-``omega`` and ``Omega`` in rad/s, ``v`` in m/s, and ``params`` a mapping of the names in
-``PARAMETERS`` to floats (SI units).  Transform kernel ``exp(-i k x - i omega t)``; deflections
-positive downward.
+The stack ``K'(k, omega) w = d_1 p e_1`` is tridiagonal: ``K'_jj`` (the diagonal), the
+Timoshenko denominators ``d_j`` and the support impedances ``z_j`` give the off-diagonal
+entries ``K'_{j,j+1} = -z_j d_j`` and ``K'_{j+1,j} = -z_j d_{j+1}``.  This module gives those
+pieces; ``fourtrack.runtime.stack`` assembles ``D1``, the layer ratios and the moving-frame
+polynomials from them.  All functions take numpy arrays that broadcast against each other:
+``k`` in rad/m, ``omega`` and ``Omega`` in rad/s, ``v`` in m/s, and ``params`` a mapping of
+the names in ``PARAMETERS`` to floats (SI units).  Transform kernel ``exp(-i k x - i omega t)``;
+deflections positive downward.
 """
 
 import numpy as np
@@ -38,10 +42,12 @@ PARAMETERS: dict[str, tuple[str, str, str]] = {
     "c_subgrade": ("N s/m^2", "viscous damping per unit length of the Kelvin-Voigt layer (subgrade)", "nonnegative"),
 }
 """Parameter name -> (SI unit, meaning, allowed values: positive, nonnegative or any)."""
-NUMERATOR_DEGREES = (6, 5, 4)
-"""Degree in ``k`` of the numerator of ``w_j / p`` for every layer ``j`` (moving frame)."""
-DENOMINATOR_DEGREE = 8
-"""Degree in ``k`` of the common denominator ``det K'(k, Omega - v k)``."""
+DIAGONAL_DEGREES = (4, 2, 2)
+"""Degree in ``k`` of ``K'_jj(k, Omega - v k)`` for every layer."""
+SCALE_DEGREES = (2, 0, 0)
+"""Degree in ``k`` of ``d_j(k, Omega - v k)`` for every layer."""
+SUPPORT_DEGREES = (1, 1)
+"""Degree in ``k`` of ``z_j(Omega - v k)`` for every support."""
 
 
 def _stack(values, *like, axis=0):
@@ -50,8 +56,11 @@ def _stack(values, *like, axis=0):
     return np.stack(arrays[: len(values)], axis=axis)
 
 
-def D1(k, omega, params):
-    """Condensed top-layer operator ``D1(k, omega) = p / w_1`` in N/m^2 (eq. 13)."""
+def stack_entries(k, omega, params):
+    """Values of ``(K'_jj, d_j, z_j)``, each stacked over layers (supports) on a new first axis.
+
+    Units: ``K'_jj`` and ``z_j`` in N/m^2 (times the dimensionless ``d_j``).
+    """
     EI_rail = params["EI_rail"]
     GA_rail = params["GA_rail"]
     rhoA_rail = params["rhoA_rail"]
@@ -64,154 +73,27 @@ def D1(k, omega, params):
     rhoA_ballast = params["rhoA_ballast"]
     k_subgrade = params["k_subgrade"]
     c_subgrade = params["c_subgrade"]
-    _t0 = 1/GA_rail
-    _t1 = k**2
-    _t2 = EI_rail*_t1
-    _t3 = omega**2
-    _t4 = _t3*rhoI_rail
-    _t5 = _t3*c_ballast_bed
-    _t6 = _t5*c_pad
-    _t7 = _t5*c_subgrade
-    _t8 = c_pad*c_subgrade
-    _t9 = _t3*_t8
-    _t10 = _t3*k_ballast_bed
-    _t11 = _t10*rhoA_ballast
-    _t12 = _t10*rhoA_sleeper
-    _t13 = _t3*rhoA_ballast
-    _t14 = _t13*k_pad
-    _t15 = k_subgrade*rhoA_sleeper
-    _t16 = _t15*_t3
-    _t17 = omega**4
-    _t18 = 1j*omega**3
-    _t19 = c_ballast_bed*rhoA_ballast
-    _t20 = _t18*_t19
-    _t21 = _t18*rhoA_sleeper
-    _t22 = _t21*c_ballast_bed
-    _t23 = c_pad*rhoA_ballast
-    _t24 = _t18*_t23
-    _t25 = _t21*c_subgrade
-    _t26 = GA_rail*k_subgrade
-    _t27 = GA_rail*k_pad
-    _t28 = GA_rail*k_ballast_bed
-    _t29 = k_ballast_bed*k_pad
-    _t30 = GA_rail*_t29
-    _t31 = _t3*_t30
-    _t32 = k_ballast_bed*k_subgrade
-    _t33 = GA_rail*_t3
-    _t34 = _t33*rhoA_rail
-    _t35 = k_pad*k_subgrade
-    _t36 = _t35*rhoA_sleeper
-    _t37 = omega**6
-    _t38 = _t37*rhoA_ballast*rhoA_sleeper
-    _t39 = GA_rail*rhoA_rail
-    _t40 = _t37*rhoI_rail
-    _t41 = c_ballast_bed*c_pad
-    _t42 = rhoA_rail*rhoI_rail
-    _t43 = _t37*_t42
-    _t44 = _t40*rhoA_sleeper
-    _t45 = _t43*k_ballast_bed
-    _t46 = k**4
-    _t47 = GA_rail*c_ballast_bed
-    _t48 = _t18*_t47
-    _t49 = c_ballast_bed*k_pad
-    _t50 = _t18*_t49*rhoA_ballast
-    _t51 = _t18*_t49
-    _t52 = _t21*_t49
-    _t53 = _t18*k_subgrade
-    _t54 = _t28*c_pad
-    _t55 = _t18*rhoA_rail
-    _t56 = _t26*c_pad
-    _t57 = _t55*c_subgrade
-    _t58 = _t18*rhoI_rail
-    _t59 = 1j*omega**7
-    _t60 = _t42*_t59
-    _t61 = _t18*c_subgrade
-    _t62 = omega**5
-    _t63 = EI_rail*GA_rail*_t46
-    _t64 = _t2*k_pad
-    _t65 = _t2*k_ballast_bed
-    _t66 = _t2*_t29
-    _t67 = _t3*_t66
-    _t68 = _t2*_t3
-    _t69 = _t68*rhoA_rail
-    _t70 = _t2*rhoA_rail
-    _t71 = _t1*_t4
-    _t72 = GA_rail*_t71
-    _t73 = _t1*rhoI_rail
-    _t74 = GA_rail*_t73
-    _t75 = _t18*_t2
-    _t76 = _t2*c_pad*k_ballast_bed
-    _t77 = _t18*_t73
-    _t78 = _t61*_t73
-    return _t0*(EI_rail*GA_rail*_t17*_t46*rhoA_ballast*rhoA_sleeper + 1j*EI_rail*GA_rail*_t46*c_ballast_bed*k_pad*omega + 1j*EI_rail*GA_rail*_t46*c_ballast_bed*k_subgrade*omega + 1j*EI_rail*GA_rail*_t46*c_pad*k_ballast_bed*omega + 1j*EI_rail*GA_rail*_t46*c_pad*k_subgrade*omega + 1j*EI_rail*GA_rail*_t46*c_subgrade*k_ballast_bed*omega + 1j*EI_rail*GA_rail*_t46*c_subgrade*k_pad*omega + EI_rail*GA_rail*_t46*k_ballast_bed*k_pad + EI_rail*GA_rail*_t46*k_ballast_bed*k_subgrade + EI_rail*GA_rail*_t46*k_pad*k_subgrade + EI_rail*_t1*_t17*c_ballast_bed*c_pad*rhoA_ballast + EI_rail*_t1*_t17*c_ballast_bed*c_pad*rhoA_rail + EI_rail*_t1*_t17*c_ballast_bed*c_pad*rhoA_sleeper + EI_rail*_t1*_t17*c_ballast_bed*c_subgrade*rhoA_rail + EI_rail*_t1*_t17*c_pad*c_subgrade*rhoA_rail + EI_rail*_t1*_t17*c_pad*c_subgrade*rhoA_sleeper + EI_rail*_t1*_t17*k_ballast_bed*rhoA_ballast*rhoA_rail + EI_rail*_t1*_t17*k_ballast_bed*rhoA_rail*rhoA_sleeper + EI_rail*_t1*_t17*k_pad*rhoA_ballast*rhoA_rail + EI_rail*_t1*_t17*k_pad*rhoA_ballast*rhoA_sleeper + EI_rail*_t1*_t17*k_subgrade*rhoA_rail*rhoA_sleeper + 1j*EI_rail*_t1*_t62*c_ballast_bed*rhoA_ballast*rhoA_rail + 1j*EI_rail*_t1*_t62*c_ballast_bed*rhoA_rail*rhoA_sleeper + 1j*EI_rail*_t1*_t62*c_pad*rhoA_ballast*rhoA_rail + 1j*EI_rail*_t1*_t62*c_pad*rhoA_ballast*rhoA_sleeper + 1j*EI_rail*_t1*_t62*c_subgrade*rhoA_rail*rhoA_sleeper + 1j*EI_rail*_t1*c_ballast_bed*k_pad*k_subgrade*omega + 1j*EI_rail*_t1*c_pad*k_ballast_bed*k_subgrade*omega + 1j*EI_rail*_t1*c_subgrade*k_ballast_bed*k_pad*omega + EI_rail*_t1*k_ballast_bed*k_pad*k_subgrade + GA_rail*_t1*_t17*c_ballast_bed*c_pad*rhoI_rail + GA_rail*_t1*_t17*c_ballast_bed*c_subgrade*rhoI_rail + GA_rail*_t1*_t17*c_pad*c_subgrade*rhoI_rail + GA_rail*_t1*_t17*k_ballast_bed*rhoA_ballast*rhoI_rail + GA_rail*_t1*_t17*k_ballast_bed*rhoA_sleeper*rhoI_rail + GA_rail*_t1*_t17*k_pad*rhoA_ballast*rhoI_rail + GA_rail*_t1*_t17*k_subgrade*rhoA_sleeper*rhoI_rail + 1j*GA_rail*_t1*_t62*c_ballast_bed*rhoA_ballast*rhoI_rail + 1j*GA_rail*_t1*_t62*c_ballast_bed*rhoA_sleeper*rhoI_rail + 1j*GA_rail*_t1*_t62*c_pad*rhoA_ballast*rhoI_rail + 1j*GA_rail*_t1*_t62*c_subgrade*rhoA_sleeper*rhoI_rail - GA_rail*_t15*_t18*c_pad + GA_rail*_t17*c_ballast_bed*c_pad*rhoA_ballast + GA_rail*_t17*c_ballast_bed*c_pad*rhoA_rail + GA_rail*_t17*c_ballast_bed*c_pad*rhoA_sleeper + GA_rail*_t17*c_ballast_bed*c_subgrade*rhoA_rail + GA_rail*_t17*c_pad*c_subgrade*rhoA_rail + GA_rail*_t17*c_pad*c_subgrade*rhoA_sleeper + GA_rail*_t17*k_ballast_bed*rhoA_ballast*rhoA_rail + GA_rail*_t17*k_ballast_bed*rhoA_rail*rhoA_sleeper + GA_rail*_t17*k_pad*rhoA_ballast*rhoA_rail + GA_rail*_t17*k_pad*rhoA_ballast*rhoA_sleeper + GA_rail*_t17*k_subgrade*rhoA_rail*rhoA_sleeper - GA_rail*_t50 - GA_rail*_t52 + 1j*GA_rail*_t62*c_ballast_bed*rhoA_ballast*rhoA_rail + 1j*GA_rail*_t62*c_ballast_bed*rhoA_rail*rhoA_sleeper + 1j*GA_rail*_t62*c_pad*rhoA_ballast*rhoA_rail + 1j*GA_rail*_t62*c_pad*rhoA_ballast*rhoA_sleeper + 1j*GA_rail*_t62*c_subgrade*rhoA_rail*rhoA_sleeper + 1j*GA_rail*c_ballast_bed*k_pad*k_subgrade*omega + 1j*GA_rail*c_pad*k_ballast_bed*k_subgrade*omega + 1j*GA_rail*c_subgrade*k_ballast_bed*k_pad*omega + GA_rail*k_ballast_bed*k_pad*k_subgrade - _t11*_t63 - _t12*_t63 - _t13*_t30 - _t13*_t66 - _t14*_t63 - _t15*_t43 - _t15*_t75*c_pad - _t16*_t63 + _t17*c_ballast_bed*c_pad*k_subgrade*rhoI_rail + _t17*c_ballast_bed*c_subgrade*k_pad*rhoI_rail + _t17*c_pad*c_subgrade*k_ballast_bed*rhoI_rail + _t17*k_ballast_bed*k_pad*rhoA_ballast*rhoI_rail + _t17*k_ballast_bed*k_pad*rhoA_rail*rhoI_rail + _t17*k_ballast_bed*k_pad*rhoA_sleeper*rhoI_rail + _t17*k_ballast_bed*k_subgrade*rhoA_rail*rhoI_rail + _t17*k_pad*k_subgrade*rhoA_rail*rhoI_rail + _t17*k_pad*k_subgrade*rhoA_sleeper*rhoI_rail - _t19*_t40*c_pad - _t19*_t60 - _t2*_t50 - _t2*_t52 - _t2*_t53*c_ballast_bed*rhoA_rail - _t2*_t6*k_subgrade - _t20*_t63 - _t21*_t54 - _t21*_t76 - _t22*_t63 - _t23*_t59*rhoA_sleeper*rhoI_rail - _t23*_t60 - _t24*_t28 - _t24*_t63 - _t24*_t65 - _t25*_t27 - _t25*_t63 - _t25*_t64 - _t26*_t6 - _t27*_t57 - _t27*_t7 - _t27*_t78 - _t28*_t57 - _t28*_t78 - _t28*_t9 - _t29*_t4*k_subgrade - _t29*_t61*rhoI_rail - _t30*_t71 - _t31*rhoA_rail - _t31*rhoA_sleeper - _t32*_t34 - _t32*_t58*c_pad - _t32*_t69 - _t32*_t72 - _t33*_t36 - _t34*_t35 - _t35*_t58*c_ballast_bed - _t35*_t69 - _t35*_t72 - _t36*_t68 - _t38*_t39 - _t38*_t70 - _t38*_t74 - _t38*k_pad*rhoI_rail - _t39*_t51 - _t41*_t43 - _t41*_t44 - _t43*_t8 - _t43*c_ballast_bed*c_subgrade - _t43*k_pad*rhoA_ballast - _t44*_t8 - _t45*rhoA_ballast - _t45*rhoA_sleeper - _t47*_t53*rhoA_rail - _t48*_t73*k_subgrade - _t48*_t8 - _t51*_t70 - _t51*_t74 - _t53*_t70*c_pad - _t54*_t55 - _t54*_t77 - _t55*_t56 - _t55*_t76 - _t56*_t77 - _t57*_t64 - _t57*_t65 - _t6*_t63 - _t60*c_ballast_bed*rhoA_sleeper - _t60*c_subgrade*rhoA_sleeper + 1j*_t62*c_ballast_bed*c_pad*c_subgrade*rhoI_rail + 1j*_t62*c_ballast_bed*k_pad*rhoA_ballast*rhoI_rail + 1j*_t62*c_ballast_bed*k_pad*rhoA_rail*rhoI_rail + 1j*_t62*c_ballast_bed*k_pad*rhoA_sleeper*rhoI_rail + 1j*_t62*c_ballast_bed*k_subgrade*rhoA_rail*rhoI_rail + 1j*_t62*c_pad*k_ballast_bed*rhoA_ballast*rhoI_rail + 1j*_t62*c_pad*k_ballast_bed*rhoA_rail*rhoI_rail + 1j*_t62*c_pad*k_ballast_bed*rhoA_sleeper*rhoI_rail + 1j*_t62*c_pad*k_subgrade*rhoA_rail*rhoI_rail + 1j*_t62*c_pad*k_subgrade*rhoA_sleeper*rhoI_rail + 1j*_t62*c_subgrade*k_ballast_bed*rhoA_rail*rhoI_rail + 1j*_t62*c_subgrade*k_pad*rhoA_rail*rhoI_rail + 1j*_t62*c_subgrade*k_pad*rhoA_sleeper*rhoI_rail - _t63*_t7 - _t63*_t9 - _t64*_t7 - _t65*_t9 - _t67*rhoA_rail - _t67*rhoA_sleeper - _t75*_t8*c_ballast_bed + omega**8*rhoA_ballast*rhoA_rail*rhoA_sleeper*rhoI_rail)/((_t0*_t2 - _t0*_t4 + 1)*(-_t11 - _t12 - _t14 - _t16 + _t17*rhoA_ballast*rhoA_sleeper - _t20 - _t22 - _t24 - _t25 - _t6 - _t7 - _t9 + 1j*c_ballast_bed*k_pad*omega + 1j*c_ballast_bed*k_subgrade*omega + 1j*c_pad*k_ballast_bed*omega + 1j*c_pad*k_subgrade*omega + 1j*c_subgrade*k_ballast_bed*omega + 1j*c_subgrade*k_pad*omega + k_ballast_bed*k_pad + k_ballast_bed*k_subgrade + k_pad*k_subgrade))
-
-
-def layer_ratios(k, omega, params):
-    """``w_j / w_1`` for every layer, stacked on a new first axis (eqs. 10–11, 14)."""
-    k_pad = params["k_pad"]
-    c_pad = params["c_pad"]
-    rhoA_sleeper = params["rhoA_sleeper"]
-    k_ballast_bed = params["k_ballast_bed"]
-    c_ballast_bed = params["c_ballast_bed"]
-    rhoA_ballast = params["rhoA_ballast"]
-    k_subgrade = params["k_subgrade"]
-    c_subgrade = params["c_subgrade"]
     _t0 = omega**2
-    _t1 = _t0*c_pad*c_subgrade
-    _t2 = _t0*k_pad*rhoA_ballast
-    _t3 = 1j*omega
-    _t4 = _t3*c_pad
-    _t5 = 1j*omega**3
-    _t6 = _t5*c_pad*rhoA_ballast
-    _t7 = _t0*c_ballast_bed
-    _t8 = _t7*c_pad
-    _t9 = _t3*c_ballast_bed*k_pad + _t4*k_ballast_bed - _t8 + k_ballast_bed*k_pad
-    _t10 = _t0*k_ballast_bed
-    _t11 = _t5*c_ballast_bed
-    _t12 = 1/(-_t0*k_subgrade*rhoA_sleeper - _t1 - _t10*rhoA_ballast - _t10*rhoA_sleeper - _t11*rhoA_ballast - _t11*rhoA_sleeper - _t2 - _t5*c_subgrade*rhoA_sleeper - _t6 - _t7*c_subgrade - _t8 + 1j*c_ballast_bed*k_pad*omega + 1j*c_ballast_bed*k_subgrade*omega + 1j*c_pad*k_ballast_bed*omega + 1j*c_pad*k_subgrade*omega + 1j*c_subgrade*k_ballast_bed*omega + 1j*c_subgrade*k_pad*omega + k_ballast_bed*k_pad + k_ballast_bed*k_subgrade + k_pad*k_subgrade + omega**4*rhoA_ballast*rhoA_sleeper)
-    return _stack((1, _t12*(-_t1 - _t2 + _t3*c_subgrade*k_pad + _t4*k_subgrade - _t6 + _t9 + k_pad*k_subgrade), _t12*_t9,), k, omega)
+    _t1 = _t0*rhoA_rail
+    _t2 = k**2
+    _t3 = _t0*rhoI_rail
+    _t4 = 1/GA_rail
+    _t5 = EI_rail*_t2*_t4
+    _t6 = _t4*rhoI_rail
+    _t7 = _t3*_t4
+    _t8 = 1j*omega
+    _t9 = _t8*c_pad
+    _t10 = _t9 + k_pad
+    _t11 = _t8*c_ballast_bed + k_ballast_bed
+    _t12 = _t8*c_subgrade + k_subgrade
+    return (_stack((EI_rail*k**4 - _t1*_t5 - _t1 + _t10 - _t2*_t3 + _t5*_t9 + _t5*k_pad - 1j*_t6*c_pad*omega**3 + _t6*omega**4*rhoA_rail - _t7*k_pad, -_t0*rhoA_sleeper + _t10 + _t11, -_t0*rhoA_ballast + _t11 + _t12,), k, omega), _stack((_t5 - _t7 + 1, 1, 1,), k, omega), _stack((_t10, _t11, _t12,), k, omega))
 
 
-def support_forces(k, omega, params):
-    """Force per unit length (N/m^2, compression positive) in each support per unit ``w_1``.
+def moving_stack(Omega, v, params):
+    """Coefficients in ``k`` of ``(K'_jj, d_j, z_j)`` in the moving frame ``omega = Omega - v k``.
 
-    Support ``j`` lies under layer ``j``; the last one is the foundation.
-    """
-    k_pad = params["k_pad"]
-    c_pad = params["c_pad"]
-    rhoA_sleeper = params["rhoA_sleeper"]
-    k_ballast_bed = params["k_ballast_bed"]
-    c_ballast_bed = params["c_ballast_bed"]
-    rhoA_ballast = params["rhoA_ballast"]
-    k_subgrade = params["k_subgrade"]
-    c_subgrade = params["c_subgrade"]
-    _t0 = 1j*omega
-    _t1 = _t0*c_pad
-    _t2 = omega**2
-    _t3 = _t2*c_pad*c_subgrade
-    _t4 = _t2*k_pad*rhoA_ballast
-    _t5 = _t0*c_subgrade
-    _t6 = 1j*omega**3
-    _t7 = _t6*c_pad*rhoA_ballast
-    _t8 = _t0*c_ballast_bed
-    _t9 = _t2*c_ballast_bed
-    _t10 = _t9*c_pad
-    _t11 = _t1*k_ballast_bed - _t10 + _t8*k_pad + k_ballast_bed*k_pad
-    _t12 = _t2*k_ballast_bed
-    _t13 = _t6*c_ballast_bed
-    _t14 = 1/(-_t10 - _t12*rhoA_ballast - _t12*rhoA_sleeper - _t13*rhoA_ballast - _t13*rhoA_sleeper - _t2*k_subgrade*rhoA_sleeper - _t3 - _t4 - _t6*c_subgrade*rhoA_sleeper - _t7 - _t9*c_subgrade + 1j*c_ballast_bed*k_pad*omega + 1j*c_ballast_bed*k_subgrade*omega + 1j*c_pad*k_ballast_bed*omega + 1j*c_pad*k_subgrade*omega + 1j*c_subgrade*k_ballast_bed*omega + 1j*c_subgrade*k_pad*omega + k_ballast_bed*k_pad + k_ballast_bed*k_subgrade + k_pad*k_subgrade + omega**4*rhoA_ballast*rhoA_sleeper)
-    _t15 = _t14*(_t1*k_subgrade + _t11 - _t3 - _t4 + _t5*k_pad - _t7 + k_pad*k_subgrade)
-    _t16 = _t11*_t14
-    return _stack(((1 - _t15)*(_t1 + k_pad), (_t15 - _t16)*(_t8 + k_ballast_bed), _t16*(_t5 + k_subgrade),), k, omega)
-
-
-def polynomial_coefficients(Omega, v, params):
-    """Numerators of ``w_j / p`` and their common denominator as polynomials in ``k``.
-
-    In the moving frame ``omega = Omega - v k``, ``w_j(k) / p(k) = num_j(k) / den(k)``.
-    Returns ``(num, den)`` with ``num`` of shape ``(n_layers, ..., max(NUMERATOR_DEGREES) + 1)``
-    and ``den`` of shape ``(..., DENOMINATOR_DEGREE + 1)``, highest power of ``k`` first
-    (``numpy.polyval`` order); lower-degree numerators are padded with leading zeros.
+    Returns three lists (layers, layers, supports) of arrays of shape ``(..., degree + 1)``,
+    highest power of ``k`` first (``numpy.polyval`` order).
     """
     EI_rail = params["EI_rail"]
     GA_rail = params["GA_rail"]
@@ -226,374 +108,22 @@ def polynomial_coefficients(Omega, v, params):
     k_subgrade = params["k_subgrade"]
     c_subgrade = params["c_subgrade"]
     _c0 = 1/GA_rail
-    _c1 = v**4
-    _c2 = EI_rail*rhoA_ballast
-    _c3 = _c2*rhoA_sleeper
-    _c4 = _c1*_c3
-    _c5 = v**6
-    _c6 = rhoA_ballast*rhoI_rail
-    _c7 = _c6*rhoA_sleeper
-    _c8 = _c5*_c7
-    _c9 = v**3
-    _c10 = 4*_c3
-    _c11 = v**5
-    _c12 = 1j*c_ballast_bed
-    _c13 = _c12*_c2
-    _c14 = _c13*_c9
-    _c15 = EI_rail*c_ballast_bed
-    _c16 = 1j*_c15
-    _c17 = _c16*rhoA_sleeper
-    _c18 = _c17*_c9
-    _c19 = EI_rail*rhoA_sleeper
-    _c20 = 1j*c_subgrade
-    _c21 = _c19*_c20
-    _c22 = _c21*_c9
-    _c23 = c_ballast_bed*rhoI_rail
-    _c24 = 1j*_c23
-    _c25 = _c24*rhoA_ballast
-    _c26 = _c11*_c25
-    _c27 = _c24*rhoA_sleeper
-    _c28 = _c11*_c27
-    _c29 = _c20*rhoI_rail
-    _c30 = _c29*rhoA_sleeper
-    _c31 = _c11*_c30
-    _c32 = 1j*c_pad
-    _c33 = _c2*_c32
-    _c34 = _c33*_c9
-    _c35 = _c32*_c6
-    _c36 = _c11*_c35
-    _c37 = _c34 - _c36
-    _c38 = v**2
-    _c39 = 6*_c38
-    _c40 = 15*_c7
-    _c41 = 3*_c38
-    _c42 = -5*1j*_c1*c_pad*rhoA_ballast*rhoI_rail + _c33*_c41
-    _c43 = GA_rail*rhoA_ballast
-    _c44 = _c43*rhoA_sleeper
-    _c45 = _c1*_c44
-    _c46 = _c23*c_pad
-    _c47 = _c1*_c46
-    _c48 = _c23*c_subgrade
-    _c49 = _c1*_c48
-    _c50 = c_pad*c_subgrade
-    _c51 = _c50*rhoI_rail
-    _c52 = _c1*_c51
-    _c53 = k_ballast_bed*rhoI_rail
-    _c54 = _c53*rhoA_ballast
-    _c55 = _c1*_c54
-    _c56 = _c53*rhoA_sleeper
-    _c57 = _c1*_c56
-    _c58 = _c6*k_pad
-    _c59 = _c1*_c58
-    _c60 = k_subgrade*rhoA_sleeper
-    _c61 = _c60*rhoI_rail
-    _c62 = _c1*_c61
-    _c63 = _c15*c_pad
-    _c64 = _c38*_c63
-    _c65 = _c15*c_subgrade
-    _c66 = _c38*_c65
-    _c67 = EI_rail*_c50
-    _c68 = _c38*_c67
-    _c69 = _c2*k_ballast_bed
-    _c70 = _c38*_c69
-    _c71 = _c19*k_ballast_bed
-    _c72 = _c38*_c71
-    _c73 = _c2*k_pad
-    _c74 = _c38*_c73
-    _c75 = _c19*k_subgrade
-    _c76 = _c38*_c75
-    _c77 = _c12*_c43
-    _c78 = _c77*_c9
-    _c79 = GA_rail*c_ballast_bed
-    _c80 = 1j*_c79
-    _c81 = _c80*rhoA_sleeper
-    _c82 = _c81*_c9
-    _c83 = GA_rail*rhoA_sleeper
-    _c84 = _c20*_c83
-    _c85 = _c84*_c9
-    _c86 = _c24*k_subgrade
-    _c87 = _c86*_c9
-    _c88 = _c20*_c53
-    _c89 = _c88*_c9
-    _c90 = _c16*k_subgrade
-    _c91 = _c90*v
-    _c92 = _c20*k_ballast_bed
-    _c93 = EI_rail*_c92
-    _c94 = _c93*v
-    _c95 = _c16*k_pad
-    _c96 = _c95*v
-    _c97 = _c32*k_ballast_bed
-    _c98 = EI_rail*_c97
-    _c99 = _c98*v
-    _c100 = _c32*k_subgrade
-    _c101 = EI_rail*_c100
-    _c102 = _c101*v
-    _c103 = _c20*k_pad
-    _c104 = EI_rail*_c103
-    _c105 = _c104*v
-    _c106 = _c32*_c43
-    _c107 = _c106*_c9
-    _c108 = _c24*k_pad
-    _c109 = _c108*_c9
-    _c110 = _c32*_c53
-    _c111 = _c110*_c9
-    _c112 = _c100*rhoI_rail
-    _c113 = _c112*_c9
-    _c114 = _c103*rhoI_rail
-    _c115 = _c114*_c9
-    _c116 = -_c102 - _c105 + _c107 + _c109 + _c111 + _c113 + _c115 - _c96 - _c99
-    _c117 = 10*_c9
-    _c118 = 3*v
-    _c119 = -_c117*_c35 + _c118*_c33
-    _c120 = 4*_c9
-    _c121 = _c120*_c46
-    _c122 = _c120*_c51
-    _c123 = _c120*_c58
-    _c124 = _c79*c_subgrade
-    _c125 = _c124*_c38
-    _c126 = _c43*k_ballast_bed
-    _c127 = _c126*_c38
-    _c128 = _c83*k_ballast_bed
-    _c129 = _c128*_c38
-    _c130 = GA_rail*_c60
-    _c131 = _c130*_c38
-    _c132 = k_ballast_bed*k_subgrade
-    _c133 = _c132*rhoI_rail
-    _c134 = _c133*_c38
-    _c135 = GA_rail*_c50
-    _c136 = _c135*_c38
-    _c137 = _c43*k_pad
-    _c138 = _c137*_c38
-    _c139 = k_pad*k_subgrade
-    _c140 = _c139*rhoI_rail
-    _c141 = _c140*_c38
-    _c142 = _c79*c_pad
-    _c143 = _c142*_c38
-    _c144 = k_ballast_bed*k_pad
-    _c145 = _c144*rhoI_rail
-    _c146 = _c145*_c38
-    _c147 = -EI_rail*k_ballast_bed*k_pad + _c143 + _c146
-    _c148 = -EI_rail*k_pad*k_subgrade + _c136 + _c138 + _c141 + _c147
-    _c149 = _c108*_c41
-    _c150 = _c110*_c41
-    _c151 = -1j*EI_rail*c_ballast_bed*k_pad - 1j*EI_rail*c_pad*k_ballast_bed - 1j*EI_rail*c_pad*k_subgrade - 1j*EI_rail*c_subgrade*k_pad + _c106*_c41 + _c112*_c41 + _c114*_c41 + _c149 + _c150
-    _c152 = _c33 - 10*1j*_c38*c_pad*rhoA_ballast*rhoI_rail
-    _c153 = 2*v
-    _c154 = _c142*_c153 + _c145*_c153
-    _c155 = _c135*_c153 + _c137*_c153 + _c140*_c153 + _c154
-    _c156 = _c100*v
-    _c157 = 3*rhoI_rail
-    _c158 = _c156*_c157
-    _c159 = _c103*v
-    _c160 = _c157*_c159
-    _c161 = _c108*_c118 + _c110*_c118
-    _c162 = _c106*_c118 + _c158 + _c160 + _c161
-    _c163 = _c0*_c7
-    _c164 = 6*v
-    _c165 = 5*v
-    _c166 = 4*v
-    _c167 = _c166*_c46 + _c166*_c51 + _c166*_c58
-    _c168 = _c12*k_subgrade
-    _c169 = _c92*v
-    _c170 = _c12*k_pad
-    _c171 = _c97*v
-    _c172 = _c170*v + _c171
-    _c173 = _c156 + _c159 + _c172
-    _c174 = _c139 + _c144
-    _c175 = _c170 + _c97
-    _c176 = _c100 + _c103 + _c175
-    _c177 = _c142 + _c145
-    _c178 = _c135 + _c137 + _c140 + _c177
-    _c179 = _c108 + _c110
-    _c180 = _c106 + _c112 + _c114 + _c179
-    _c181 = _c46 + _c51 + _c58
-    _c182 = -_c1*c_ballast_bed*c_pad*rhoI_rail + _c64
-    _c183 = -_c121 + _c153*_c63
-    _c184 = -6*_c38*c_ballast_bed*c_pad*rhoI_rail + _c63
-    _c185 = _c0*_c35
-    _c186 = _c0*_c46
-    _c187 = _c7*rhoA_rail
-    _c188 = _c3*rhoA_rail
-    _c189 = _c44*rhoI_rail
-    _c190 = GA_rail*_c3
-    _c191 = v**7
-    _c192 = _c2*_c80
-    _c193 = _c16*_c83
-    _c194 = _c25*rhoA_rail
-    _c195 = _c27*rhoA_rail
-    _c196 = _c35*rhoA_rail
-    _c197 = _c32*_c7
-    _c198 = _c30*rhoA_rail
-    _c199 = _c13*rhoA_rail
-    _c200 = _c17*rhoA_rail
-    _c201 = _c33*rhoA_rail
-    _c202 = _c3*_c32
-    _c203 = _c21*rhoA_rail
-    _c204 = _c24*_c43
-    _c205 = _c24*_c83
-    _c206 = _c106*rhoI_rail
-    _c207 = _c29*_c83
-    _c208 = 15*rhoA_rail
-    _c209 = GA_rail*_c33
-    _c210 = GA_rail*_c21
-    _c211 = 7*_c5
-    _c212 = _c44*rhoA_rail
-    _c213 = _c46*rhoA_ballast
-    _c214 = _c46*rhoA_rail
-    _c215 = _c46*rhoA_sleeper
-    _c216 = _c48*rhoA_rail
-    _c217 = _c51*rhoA_rail
-    _c218 = _c51*rhoA_sleeper
-    _c219 = _c54*rhoA_rail
-    _c220 = _c56*rhoA_rail
-    _c221 = _c58*rhoA_rail
-    _c222 = _c58*rhoA_sleeper
-    _c223 = _c61*rhoA_rail
-    _c224 = _c77*rhoA_rail
-    _c225 = _c81*rhoA_rail
-    _c226 = _c106*rhoA_rail
-    _c227 = _c32*_c44
-    _c228 = _c84*rhoA_rail
-    _c229 = _c24*_c50
-    _c230 = _c108*rhoA_rail
-    _c231 = _c86*rhoA_rail
-    _c232 = _c32*_c54
-    _c233 = _c110*rhoA_rail
-    _c234 = _c32*_c56
-    _c235 = _c112*rhoA_rail
-    _c236 = _c32*_c61
-    _c237 = _c88*rhoA_rail
-    _c238 = _c114*rhoA_rail
-    _c239 = _c114*rhoA_sleeper
-    _c240 = 56*_c187
-    _c241 = 10*rhoA_rail
-    _c242 = 21*rhoA_rail
-    _c243 = 21*_c197
-    _c244 = GA_rail*_c63
-    _c245 = GA_rail*_c65
-    _c246 = GA_rail*_c67
-    _c247 = GA_rail*_c69
-    _c248 = GA_rail*_c71
-    _c249 = GA_rail*_c73
-    _c250 = GA_rail*_c75
-    _c251 = c_ballast_bed*c_pad
-    _c252 = _c2*_c251
-    _c253 = _c63*rhoA_rail
-    _c254 = _c63*rhoA_sleeper
-    _c255 = _c65*rhoA_rail
-    _c256 = _c67*rhoA_rail
-    _c257 = _c67*rhoA_sleeper
-    _c258 = _c69*rhoA_rail
-    _c259 = _c71*rhoA_rail
-    _c260 = _c73*rhoA_rail
-    _c261 = _c3*k_pad
-    _c262 = _c75*rhoA_rail
-    _c263 = GA_rail*_c46
-    _c264 = GA_rail*_c48
-    _c265 = GA_rail*_c51
-    _c266 = _c43*_c53
-    _c267 = GA_rail*_c56
-    _c268 = _c137*rhoI_rail
-    _c269 = GA_rail*_c61
-    _c270 = 6*_c11
-    _c271 = EI_rail*_c144
-    _c272 = EI_rail*_c132
-    _c273 = EI_rail*_c139
-    _c274 = _c251*_c43
-    _c275 = _c142*rhoA_rail
-    _c276 = _c142*rhoA_sleeper
-    _c277 = _c124*rhoA_rail
-    _c278 = _c135*rhoA_rail
-    _c279 = _c135*rhoA_sleeper
-    _c280 = _c126*rhoA_rail
-    _c281 = _c128*rhoA_rail
-    _c282 = _c137*rhoA_rail
-    _c283 = _c130*rhoA_rail
-    _c284 = _c144*_c6
-    _c285 = _c145*rhoA_rail
-    _c286 = _c145*rhoA_sleeper
-    _c287 = _c133*rhoA_rail
-    _c288 = _c140*rhoA_rail
-    _c289 = _c140*rhoA_sleeper
-    _c290 = _c144*_c2
-    _c291 = _c271*rhoA_rail
-    _c292 = _c144*_c19
-    _c293 = _c272*rhoA_rail
-    _c294 = _c273*rhoA_rail
-    _c295 = _c139*_c19
-    _c296 = 3*_c20
-    _c297 = 3*_c12
-    _c298 = _c95*rhoA_rail
-    _c299 = _c17*k_pad
-    _c300 = _c90*rhoA_rail
-    _c301 = 3*_c32
-    _c302 = _c98*rhoA_rail
-    _c303 = _c101*rhoA_rail
-    _c304 = _c93*rhoA_rail
-    _c305 = _c104*rhoA_rail
-    _c306 = _c103*_c19
-    _c307 = GA_rail*_c108
-    _c308 = GA_rail*_c86
-    _c309 = 5*_c1
-    _c310 = GA_rail*_c110
-    _c311 = GA_rail*_c112
-    _c312 = 5*_c32
-    _c313 = GA_rail*_c88
-    _c314 = GA_rail*_c114
-    _c315 = _c25*k_pad
-    _c316 = _c27*k_pad
-    _c317 = 15*_c38
-    _c318 = 35*_c1
-    _c319 = 15*_c47
-    _c320 = 15*rhoA_sleeper
-    _c321 = _c50*_c80
-    _c322 = _c12*_c137
-    _c323 = _c80*rhoA_rail
-    _c324 = _c323*k_pad
-    _c325 = _c323*k_subgrade
-    _c326 = _c126*_c32
-    _c327 = GA_rail*rhoA_rail
-    _c328 = _c327*_c97
-    _c329 = _c128*_c32
-    _c330 = _c100*_c327
-    _c331 = _c130*_c32
-    _c332 = _c327*_c92
-    _c333 = _c103*_c327
-    _c334 = _c103*_c83
-    _c335 = _c139*_c24
-    _c336 = _c133*_c32
-    _c337 = _c145*_c20
-    _c338 = _c44*k_pad
-    _c339 = _c46*k_subgrade
-    _c340 = _c48*k_pad
-    _c341 = _c51*k_ballast_bed
-    _c342 = _c20*_c63
-    _c343 = _c12*_c73
-    _c344 = 3*rhoA_rail
-    _c345 = _c32*_c69
-    _c346 = _c32*_c71
-    _c347 = _c32*_c75
-    _c348 = 3*_c159
-    _c349 = _c144*_c43
-    _c350 = _c144*_c327
-    _c351 = _c144*_c83
-    _c352 = _c132*_c327
-    _c353 = _c139*_c327
-    _c354 = _c139*_c83
-    _c355 = _c81*k_pad
-    _c356 = 6*rhoA_rail
-    _c357 = 6*rhoA_sleeper
-    _c358 = 21*_c38
-    _c359 = _c142*k_subgrade
-    _c360 = _c124*k_pad
-    _c361 = _c135*k_ballast_bed
-    _c362 = _c145*k_subgrade
-    _c363 = 3*_c327
-    _c364 = 5*rhoI_rail
-    _c365 = _c364*rhoA_rail
-    _c366 = _c163*rhoA_rail
-    _c367 = 7*v
-    _c368 = _c12*_c139
-    _c369 = _c132*_c32
-    _c370 = _c144*_c20
-    return np.stack([_stack((_c0*(_c4 - _c8), Omega*_c0*(-_c10*_c9 + 6*_c11*rhoA_ballast*rhoA_sleeper*rhoI_rail) + _c0*(_c14 + _c18 + _c22 - _c26 - _c28 - _c31 + _c37), Omega*(Omega*_c0*(-_c1*_c40 + _c3*_c39) + _c0*(5*1j*_c1*c_ballast_bed*rhoA_ballast*rhoI_rail + 5*1j*_c1*c_ballast_bed*rhoA_sleeper*rhoI_rail + 5*1j*_c1*c_subgrade*rhoA_sleeper*rhoI_rail - _c13*_c41 - _c17*_c41 - _c21*_c41 - _c42)) + _c0*(_c45 + _c47 + _c49 + _c52 + _c55 + _c57 + _c59 + _c62 - _c64 - _c66 - _c68 - _c70 - _c72 - _c74 - _c76), Omega*(Omega*(Omega*_c0*(-_c10*v + 20*_c9*rhoA_ballast*rhoA_sleeper*rhoI_rail) + _c0*(-_c117*_c25 - _c117*_c27 - _c117*_c30 + _c118*_c13 + _c118*_c17 + _c118*_c21 + _c119)) + _c0*(2*EI_rail*c_ballast_bed*c_pad*v + 2*EI_rail*c_ballast_bed*c_subgrade*v + 2*EI_rail*c_pad*c_subgrade*v + 2*EI_rail*k_ballast_bed*rhoA_ballast*v + 2*EI_rail*k_ballast_bed*rhoA_sleeper*v + 2*EI_rail*k_pad*rhoA_ballast*v + 2*EI_rail*k_subgrade*rhoA_sleeper*v - _c120*_c44 - _c120*_c48 - _c120*_c54 - _c120*_c56 - _c120*_c61 - _c121 - _c122 - _c123)) + _c0*(_c116 + _c78 + _c82 + _c85 + _c87 + _c89 - _c91 - _c94), Omega*(Omega*(Omega*(Omega*_c0*(_c3 - _c38*_c40) + _c0*(-_c13 - _c152 - _c17 - _c21 + 10*1j*_c38*c_ballast_bed*rhoA_ballast*rhoI_rail + 10*1j*_c38*c_ballast_bed*rhoA_sleeper*rhoI_rail + 10*1j*_c38*c_subgrade*rhoA_sleeper*rhoI_rail)) + _c0*(_c39*_c44 + _c39*_c46 + _c39*_c48 + _c39*_c51 + _c39*_c54 + _c39*_c56 + _c39*_c58 + _c39*_c61 - _c63 - _c65 - _c67 - _c69 - _c71 - _c73 - _c75)) + _c0*(1j*EI_rail*c_ballast_bed*k_subgrade + 1j*EI_rail*c_subgrade*k_ballast_bed - _c151 - _c41*_c77 - _c41*_c81 - _c41*_c84 - _c41*_c86 - _c41*_c88)) + _c0*(EI_rail*k_ballast_bed*k_subgrade - _c125 - _c127 - _c129 - _c131 - _c134 - _c148), Omega*(Omega*(Omega*(Omega*(Omega*_c163*_c164 + _c0*(-_c165*_c25 - _c165*_c27 - _c165*_c30 - _c165*_c35)) + _c0*(-_c166*_c44 - _c166*_c48 - _c166*_c54 - _c166*_c56 - _c166*_c61 - _c167)) + _c0*(_c118*_c77 + _c118*_c81 + _c118*_c84 + _c118*_c86 + _c118*_c88 + _c162)) + _c0*(_c124*_c153 + _c126*_c153 + _c128*_c153 + _c130*_c153 + _c133*_c153 + _c155)) - _c168*v - _c169 - _c173, Omega*(Omega*(Omega*(Omega*(Omega*(-Omega*_c163 + _c0*(_c25 + _c27 + _c30 + _c35)) + _c0*(_c181 + _c44 + _c48 + _c54 + _c56 + _c61)) + _c0*(-_c180 - _c77 - _c81 - _c84 - _c86 - _c88)) + _c0*(-_c124 - _c126 - _c128 - _c130 - _c133 - _c178)) + _c168 + _c176 + _c92) + _c132 + _c174,), Omega, v, axis=-1), _stack((0, _c0*_c37, -Omega*_c0*_c42 + _c0*(_c1*c_pad*c_subgrade*rhoI_rail + _c1*k_pad*rhoA_ballast*rhoI_rail - _c182 - _c68 - _c74), Omega*(Omega*_c0*_c119 + _c0*(-_c122 - _c123 + _c153*_c67 + _c153*_c73 + _c183)) + _c0*_c116, Omega*(Omega*(-Omega*_c0*_c152 + _c0*(-_c184 + 6*_c38*c_pad*c_subgrade*rhoI_rail + 6*_c38*k_pad*rhoA_ballast*rhoI_rail - _c67 - _c73)) - _c0*_c151) - _c0*_c148, Omega*(Omega*(Omega*(-Omega*_c165*_c185 - _c0*_c167) + _c0*_c162) + _c0*_c155) - _c173, Omega*(Omega*(Omega*(Omega*(Omega*_c185 + _c0*_c181) - _c0*_c180) - _c0*_c178) + _c176) + _c174,), Omega, v, axis=-1), _stack((0, 0, -_c0*_c182, Omega*_c0*_c183 + _c0*(1j*_c9*c_ballast_bed*k_pad*rhoI_rail + 1j*_c9*c_pad*k_ballast_bed*rhoI_rail - _c96 - _c99), Omega*(-Omega*_c0*_c184 + _c0*(-_c149 - _c150 + _c95 + _c98)) - _c0*_c147, Omega*(Omega*(-Omega*_c166*_c186 + _c0*_c161) + _c0*_c154) - _c172, Omega*(Omega*(Omega*(Omega*_c186 - _c0*_c179) - _c0*_c177) + _c175) + _c144,), Omega, v, axis=-1)]), _stack((_c0*(GA_rail*_c4 + _c187*v**8 - _c188*_c5 - _c189*_c5), Omega*_c0*(6*EI_rail*_c11*rhoA_ballast*rhoA_rail*rhoA_sleeper + 6*GA_rail*_c11*rhoA_ballast*rhoA_sleeper*rhoI_rail - _c120*_c190 - 8*_c187*_c191) + _c0*(GA_rail*_c22 + GA_rail*_c34 - _c11*_c199 - _c11*_c200 - _c11*_c201 - _c11*_c202 - _c11*_c203 - _c11*_c204 - _c11*_c205 - _c11*_c206 - _c11*_c207 + _c191*_c194 + _c191*_c195 + _c191*_c196 + _c191*_c197 + _c191*_c198 + _c192*_c9 + _c193*_c9), Omega*(Omega*_c0*(_c190*_c39 - _c208*_c4 - 15*_c45*rhoI_rail + 28*_c8*rhoA_rail) + _c0*(5*1j*EI_rail*_c1*c_ballast_bed*rhoA_ballast*rhoA_rail + 5*1j*EI_rail*_c1*c_ballast_bed*rhoA_rail*rhoA_sleeper + 5*1j*EI_rail*_c1*c_pad*rhoA_ballast*rhoA_rail + 5*1j*EI_rail*_c1*c_pad*rhoA_ballast*rhoA_sleeper + 5*1j*EI_rail*_c1*c_subgrade*rhoA_rail*rhoA_sleeper + 5*1j*GA_rail*_c1*c_ballast_bed*rhoA_ballast*rhoI_rail + 5*1j*GA_rail*_c1*c_ballast_bed*rhoA_sleeper*rhoI_rail + 5*1j*GA_rail*_c1*c_pad*rhoA_ballast*rhoI_rail + 5*1j*GA_rail*_c1*c_subgrade*rhoA_sleeper*rhoI_rail - _c192*_c41 - _c193*_c41 - _c194*_c211 - _c195*_c211 - _c196*_c211 - _c198*_c211 - _c209*_c41 - _c210*_c41 - 7*_c32*_c8)) + _c0*(EI_rail*_c1*c_ballast_bed*c_pad*rhoA_ballast + EI_rail*_c1*c_ballast_bed*c_pad*rhoA_rail + EI_rail*_c1*c_ballast_bed*c_pad*rhoA_sleeper + EI_rail*_c1*c_ballast_bed*c_subgrade*rhoA_rail + EI_rail*_c1*c_pad*c_subgrade*rhoA_rail + EI_rail*_c1*c_pad*c_subgrade*rhoA_sleeper + EI_rail*_c1*k_ballast_bed*rhoA_ballast*rhoA_rail + EI_rail*_c1*k_ballast_bed*rhoA_rail*rhoA_sleeper + EI_rail*_c1*k_pad*rhoA_ballast*rhoA_rail + EI_rail*_c1*k_pad*rhoA_ballast*rhoA_sleeper + EI_rail*_c1*k_subgrade*rhoA_rail*rhoA_sleeper + GA_rail*_c1*c_ballast_bed*c_pad*rhoI_rail + GA_rail*_c1*c_ballast_bed*c_subgrade*rhoI_rail + GA_rail*_c1*c_pad*c_subgrade*rhoI_rail + GA_rail*_c1*k_ballast_bed*rhoA_ballast*rhoI_rail + GA_rail*_c1*k_ballast_bed*rhoA_sleeper*rhoI_rail + GA_rail*_c1*k_pad*rhoA_ballast*rhoI_rail + GA_rail*_c1*k_subgrade*rhoA_sleeper*rhoI_rail - GA_rail*_c64 - GA_rail*_c66 - GA_rail*_c68 - GA_rail*_c70 - GA_rail*_c72 - GA_rail*_c74 - GA_rail*_c76 - _c212*_c5 - _c213*_c5 - _c214*_c5 - _c215*_c5 - _c216*_c5 - _c217*_c5 - _c218*_c5 - _c219*_c5 - _c220*_c5 - _c221*_c5 - _c222*_c5 - _c223*_c5), Omega*(Omega*(Omega*_c0*(20*EI_rail*_c9*rhoA_ballast*rhoA_rail*rhoA_sleeper + 20*GA_rail*_c9*rhoA_ballast*rhoA_sleeper*rhoI_rail - _c11*_c240 - _c166*_c190) + _c0*(-10*_c107*rhoI_rail + _c11*_c243 - _c117*_c202 - _c117*_c204 - _c117*_c205 - _c117*_c207 + _c118*_c192 + _c118*_c193 + _c118*_c209 + _c118*_c210 - _c14*_c241 - _c18*_c241 - _c22*_c241 - _c241*_c34 + _c242*_c26 + _c242*_c28 + _c242*_c31 + _c242*_c36)) + _c0*(-_c120*_c252 - _c120*_c253 - _c120*_c254 - _c120*_c255 - _c120*_c256 - _c120*_c257 - _c120*_c258 - _c120*_c259 - _c120*_c260 - _c120*_c261 - _c120*_c262 - _c120*_c263 - _c120*_c264 - _c120*_c265 - _c120*_c266 - _c120*_c267 - _c120*_c268 - _c120*_c269 + _c153*_c244 + _c153*_c245 + _c153*_c246 + _c153*_c247 + _c153*_c248 + _c153*_c249 + _c153*_c250 + _c212*_c270 + _c213*_c270 + _c214*_c270 + _c215*_c270 + _c216*_c270 + _c217*_c270 + _c218*_c270 + _c219*_c270 + _c220*_c270 + _c221*_c270 + _c222*_c270 + _c223*_c270)) + _c0*(1j*EI_rail*_c9*c_ballast_bed*c_pad*c_subgrade + 1j*EI_rail*_c9*c_ballast_bed*k_pad*rhoA_ballast + 1j*EI_rail*_c9*c_ballast_bed*k_pad*rhoA_rail + 1j*EI_rail*_c9*c_ballast_bed*k_pad*rhoA_sleeper + 1j*EI_rail*_c9*c_ballast_bed*k_subgrade*rhoA_rail + 1j*EI_rail*_c9*c_pad*k_ballast_bed*rhoA_ballast + 1j*EI_rail*_c9*c_pad*k_ballast_bed*rhoA_rail + 1j*EI_rail*_c9*c_pad*k_ballast_bed*rhoA_sleeper + 1j*EI_rail*_c9*c_pad*k_subgrade*rhoA_rail + 1j*EI_rail*_c9*c_pad*k_subgrade*rhoA_sleeper + 1j*EI_rail*_c9*c_subgrade*k_ballast_bed*rhoA_rail + 1j*EI_rail*_c9*c_subgrade*k_pad*rhoA_rail + 1j*EI_rail*_c9*c_subgrade*k_pad*rhoA_sleeper - GA_rail*_c102 - GA_rail*_c105 + 1j*GA_rail*_c9*c_ballast_bed*k_pad*rhoI_rail + 1j*GA_rail*_c9*c_ballast_bed*k_subgrade*rhoI_rail + 1j*GA_rail*_c9*c_pad*k_ballast_bed*rhoI_rail + 1j*GA_rail*_c9*c_pad*k_subgrade*rhoI_rail + 1j*GA_rail*_c9*c_subgrade*k_ballast_bed*rhoI_rail + 1j*GA_rail*_c9*c_subgrade*k_pad*rhoI_rail - GA_rail*_c91 - GA_rail*_c94 - GA_rail*_c96 - GA_rail*_c99 - _c11*_c224 - _c11*_c225 - _c11*_c226 - _c11*_c227 - _c11*_c228 - _c11*_c229 - _c11*_c230 - _c11*_c231 - _c11*_c232 - _c11*_c233 - _c11*_c234 - _c11*_c235 - _c11*_c236 - _c11*_c237 - _c11*_c238 - _c11*_c239 - _c26*k_pad - _c28*k_pad), Omega*(Omega*(Omega*(Omega*_c0*(70*_c1*_c187 - _c188*_c317 - _c189*_c317 + _c190) + _c0*(10*1j*EI_rail*_c38*c_ballast_bed*rhoA_ballast*rhoA_rail + 10*1j*EI_rail*_c38*c_ballast_bed*rhoA_rail*rhoA_sleeper + 10*1j*EI_rail*_c38*c_pad*rhoA_ballast*rhoA_rail + 10*1j*EI_rail*_c38*c_pad*rhoA_ballast*rhoA_sleeper + 10*1j*EI_rail*_c38*c_subgrade*rhoA_rail*rhoA_sleeper + 10*1j*GA_rail*_c38*c_ballast_bed*rhoA_ballast*rhoI_rail + 10*1j*GA_rail*_c38*c_ballast_bed*rhoA_sleeper*rhoI_rail + 10*1j*GA_rail*_c38*c_pad*rhoA_ballast*rhoI_rail + 10*1j*GA_rail*_c38*c_subgrade*rhoA_sleeper*rhoI_rail - _c192 - _c193 - _c194*_c318 - _c195*_c318 - _c196*_c318 - _c197*_c318 - _c198*_c318 - _c209 - _c210)) + _c0*(6*EI_rail*_c38*c_ballast_bed*c_pad*rhoA_ballast + 6*EI_rail*_c38*c_ballast_bed*c_pad*rhoA_rail + 6*EI_rail*_c38*c_ballast_bed*c_pad*rhoA_sleeper + 6*EI_rail*_c38*c_ballast_bed*c_subgrade*rhoA_rail + 6*EI_rail*_c38*c_pad*c_subgrade*rhoA_rail + 6*EI_rail*_c38*c_pad*c_subgrade*rhoA_sleeper + 6*EI_rail*_c38*k_ballast_bed*rhoA_ballast*rhoA_rail + 6*EI_rail*_c38*k_ballast_bed*rhoA_rail*rhoA_sleeper + 6*EI_rail*_c38*k_pad*rhoA_ballast*rhoA_rail + 6*EI_rail*_c38*k_pad*rhoA_ballast*rhoA_sleeper + 6*EI_rail*_c38*k_subgrade*rhoA_rail*rhoA_sleeper + 6*GA_rail*_c38*c_ballast_bed*c_pad*rhoI_rail + 6*GA_rail*_c38*c_ballast_bed*c_subgrade*rhoI_rail + 6*GA_rail*_c38*c_pad*c_subgrade*rhoI_rail + 6*GA_rail*_c38*k_ballast_bed*rhoA_ballast*rhoI_rail + 6*GA_rail*_c38*k_ballast_bed*rhoA_sleeper*rhoI_rail + 6*GA_rail*_c38*k_pad*rhoA_ballast*rhoI_rail + 6*GA_rail*_c38*k_subgrade*rhoA_sleeper*rhoI_rail - _c208*_c45 - _c208*_c47 - _c208*_c49 - _c208*_c52 - _c208*_c55 - _c208*_c57 - _c208*_c59 - _c208*_c62 - _c244 - _c245 - _c246 - _c247 - _c248 - _c249 - _c250 - _c319*rhoA_ballast - _c319*rhoA_sleeper - _c320*_c52 - _c320*_c59)) + _c0*(GA_rail*_c101 + GA_rail*_c104 + GA_rail*_c90 + GA_rail*_c93 + GA_rail*_c95 + GA_rail*_c98 + _c224*_c309 + _c225*_c309 + _c226*_c309 + _c228*_c309 + _c229*_c309 + _c230*_c309 + _c231*_c309 + _c233*_c309 + _c235*_c309 + _c237*_c309 + _c238*_c309 + _c239*_c309 - _c296*_c64 - _c297*_c74 - _c298*_c41 - _c299*_c41 - _c300*_c41 - _c301*_c70 - _c301*_c72 - _c301*_c76 - _c302*_c41 - _c303*_c41 - _c304*_c41 - _c305*_c41 - _c306*_c41 - _c307*_c41 - _c308*_c41 + _c309*_c315 + _c309*_c316 - _c310*_c41 - _c311*_c41 + _c312*_c45 + _c312*_c55 + _c312*_c57 + _c312*_c62 - _c313*_c41 - _c314*_c41)) + _c0*(-GA_rail*_c134 - GA_rail*_c141 - GA_rail*_c146 + GA_rail*_c271 + GA_rail*_c272 + GA_rail*_c273 + _c1*_c274 + _c1*_c275 + _c1*_c276 + _c1*_c277 + _c1*_c278 + _c1*_c279 + _c1*_c280 + _c1*_c281 + _c1*_c282 + _c1*_c283 + _c1*_c284 + _c1*_c285 + _c1*_c286 + _c1*_c287 + _c1*_c288 + _c1*_c289 - _c290*_c38 - _c291*_c38 - _c292*_c38 - _c293*_c38 - _c294*_c38 - _c295*_c38 + _c45*k_pad + _c47*k_subgrade + _c49*k_pad + _c52*k_ballast_bed - _c64*k_subgrade - _c66*k_pad - _c68*k_ballast_bed), Omega*(Omega*(Omega*(Omega*(Omega*_c0*(_c164*_c188 + _c164*_c189 - _c240*_c9) + _c0*(-_c165*_c199 - _c165*_c200 - _c165*_c201 - _c165*_c202 - _c165*_c203 - _c165*_c204 - _c165*_c205 - _c165*_c206 - _c165*_c207 + 35*1j*_c9*c_ballast_bed*rhoA_ballast*rhoA_rail*rhoI_rail + 35*1j*_c9*c_ballast_bed*rhoA_rail*rhoA_sleeper*rhoI_rail + 35*1j*_c9*c_pad*rhoA_ballast*rhoA_rail*rhoI_rail + 35*1j*_c9*c_pad*rhoA_ballast*rhoA_sleeper*rhoI_rail + 35*1j*_c9*c_subgrade*rhoA_rail*rhoA_sleeper*rhoI_rail)) + _c0*(20*GA_rail*_c9*rhoA_ballast*rhoA_rail*rhoA_sleeper - _c166*_c252 - _c166*_c253 - _c166*_c254 - _c166*_c255 - _c166*_c256 - _c166*_c257 - _c166*_c258 - _c166*_c259 - _c166*_c260 - _c166*_c261 - _c166*_c262 - _c166*_c263 - _c166*_c264 - _c166*_c265 - _c166*_c266 - _c166*_c267 - _c166*_c268 - _c166*_c269 + 20*_c9*c_ballast_bed*c_pad*rhoA_ballast*rhoI_rail + 20*_c9*c_ballast_bed*c_pad*rhoA_rail*rhoI_rail + 20*_c9*c_ballast_bed*c_pad*rhoA_sleeper*rhoI_rail + 20*_c9*c_ballast_bed*c_subgrade*rhoA_rail*rhoI_rail + 20*_c9*c_pad*c_subgrade*rhoA_rail*rhoI_rail + 20*_c9*c_pad*c_subgrade*rhoA_sleeper*rhoI_rail + 20*_c9*k_ballast_bed*rhoA_ballast*rhoA_rail*rhoI_rail + 20*_c9*k_ballast_bed*rhoA_rail*rhoA_sleeper*rhoI_rail + 20*_c9*k_pad*rhoA_ballast*rhoA_rail*rhoI_rail + 20*_c9*k_pad*rhoA_ballast*rhoA_sleeper*rhoI_rail + 20*_c9*k_subgrade*rhoA_rail*rhoA_sleeper*rhoI_rail)) + _c0*(GA_rail*_c158 + GA_rail*_c160 + _c102*_c344 + _c105*_c344 - _c107*_c241 - _c109*_c241 - _c111*_c241 - _c113*_c241 - _c115*_c241 - 10*_c115*rhoA_sleeper - _c117*_c227 - _c117*_c229 - _c117*_c232 - _c117*_c234 - _c117*_c236 - _c117*_c315 - _c117*_c316 + _c118*_c299 + _c118*_c307 + _c118*_c308 + _c118*_c310 + _c118*_c313 + _c118*_c342 + _c118*_c343 + _c118*_c345 + _c118*_c346 + _c118*_c347 + _c19*_c348 - _c241*_c78 - _c241*_c82 - _c241*_c85 - _c241*_c87 - _c241*_c89 + _c344*_c91 + _c344*_c94 + _c344*_c96 + _c344*_c99)) + _c0*(2*EI_rail*c_ballast_bed*c_pad*k_subgrade*v + 2*EI_rail*c_ballast_bed*c_subgrade*k_pad*v + 2*EI_rail*c_pad*c_subgrade*k_ballast_bed*v + 2*EI_rail*k_ballast_bed*k_pad*rhoA_ballast*v + 2*EI_rail*k_ballast_bed*k_pad*rhoA_rail*v + 2*EI_rail*k_ballast_bed*k_pad*rhoA_sleeper*v + 2*EI_rail*k_ballast_bed*k_subgrade*rhoA_rail*v + 2*EI_rail*k_pad*k_subgrade*rhoA_rail*v + 2*EI_rail*k_pad*k_subgrade*rhoA_sleeper*v + 2*GA_rail*k_ballast_bed*k_pad*rhoI_rail*v + 2*GA_rail*k_ballast_bed*k_subgrade*rhoI_rail*v + 2*GA_rail*k_pad*k_subgrade*rhoI_rail*v - _c120*_c274 - _c120*_c275 - _c120*_c276 - _c120*_c277 - _c120*_c278 - _c120*_c279 - _c120*_c280 - _c120*_c281 - _c120*_c282 - _c120*_c283 - _c120*_c284 - _c120*_c285 - _c120*_c286 - _c120*_c287 - _c120*_c288 - _c120*_c289 - _c120*_c338 - _c120*_c339 - _c120*_c340 - _c120*_c341)) + _c0*(-_c139*_c16*v - _c20*_c271*v - _c272*_c32*v + _c321*_c9 + _c322*_c9 + _c324*_c9 + _c325*_c9 + _c326*_c9 + _c328*_c9 + _c329*_c9 + _c330*_c9 + _c331*_c9 + _c332*_c9 + _c333*_c9 + _c334*_c9 + _c335*_c9 + _c336*_c9 + _c337*_c9 + _c82*k_pad), Omega*(Omega*(Omega*(Omega*(Omega*(Omega*_c0*(-_c188 - _c189 + 28*_c38*rhoA_ballast*rhoA_rail*rhoA_sleeper*rhoI_rail) + _c0*(-_c194*_c358 - _c195*_c358 - _c196*_c358 - _c198*_c358 + _c199 + _c200 + _c201 + _c202 + _c203 + _c204 + _c205 + _c206 + _c207 - _c243*_c38)) + _c0*(-_c212*_c317 - _c213*_c317 - _c214*_c317 - _c215*_c317 - _c216*_c317 - _c217*_c317 - _c218*_c317 - _c219*_c317 - _c220*_c317 - _c221*_c317 - _c222*_c317 - _c223*_c317 + _c252 + _c253 + _c254 + _c255 + _c256 + _c257 + _c258 + _c259 + _c260 + _c261 + _c262 + _c263 + _c264 + _c265 + _c266 + _c267 + _c268 + _c269)) + _c0*(10*1j*GA_rail*_c38*c_ballast_bed*rhoA_ballast*rhoA_rail + 10*1j*GA_rail*_c38*c_ballast_bed*rhoA_rail*rhoA_sleeper + 10*1j*GA_rail*_c38*c_pad*rhoA_ballast*rhoA_rail + 10*1j*GA_rail*_c38*c_pad*rhoA_ballast*rhoA_sleeper + 10*1j*GA_rail*_c38*c_subgrade*rhoA_rail*rhoA_sleeper - _c298 - _c299 - _c300 - _c302 - _c303 - _c304 - _c305 - _c306 - _c307 - _c308 - _c310 - _c311 - _c313 - _c314 - _c342 - _c343 - _c345 - _c346 - _c347 + 10*1j*_c38*c_ballast_bed*c_pad*c_subgrade*rhoI_rail + 10*1j*_c38*c_ballast_bed*k_pad*rhoA_ballast*rhoI_rail + 10*1j*_c38*c_ballast_bed*k_pad*rhoA_rail*rhoI_rail + 10*1j*_c38*c_ballast_bed*k_pad*rhoA_sleeper*rhoI_rail + 10*1j*_c38*c_ballast_bed*k_subgrade*rhoA_rail*rhoI_rail + 10*1j*_c38*c_pad*k_ballast_bed*rhoA_ballast*rhoI_rail + 10*1j*_c38*c_pad*k_ballast_bed*rhoA_rail*rhoI_rail + 10*1j*_c38*c_pad*k_ballast_bed*rhoA_sleeper*rhoI_rail + 10*1j*_c38*c_pad*k_subgrade*rhoA_rail*rhoI_rail + 10*1j*_c38*c_pad*k_subgrade*rhoA_sleeper*rhoI_rail + 10*1j*_c38*c_subgrade*k_ballast_bed*rhoA_rail*rhoI_rail + 10*1j*_c38*c_subgrade*k_pad*rhoA_rail*rhoI_rail + 10*1j*_c38*c_subgrade*k_pad*rhoA_sleeper*rhoI_rail)) + _c0*(-GA_rail*_c133 - GA_rail*_c140 - GA_rail*_c145 + _c125*_c356 + _c127*_c356 + _c129*_c356 + _c131*_c356 + _c134*_c356 + _c136*_c356 + _c136*_c357 + _c138*_c356 + _c141*_c356 + _c141*_c357 + _c143*_c356 + _c143*_c357 + _c146*_c356 + _c146*_c357 + _c274*_c39 + _c284*_c39 - _c290 - _c291 - _c292 - _c293 - _c294 - _c295 + _c338*_c39 + _c339*_c39 + _c340*_c39 + _c341*_c39 - _c63*k_subgrade - _c65*k_pad - _c67*k_ballast_bed)) + _c0*(1j*EI_rail*c_ballast_bed*k_pad*k_subgrade + 1j*EI_rail*c_pad*k_ballast_bed*k_subgrade + 1j*EI_rail*c_subgrade*k_ballast_bed*k_pad - _c127*_c301 - _c129*_c301 - _c131*_c301 - _c134*_c301 - _c138*_c297 - _c146*_c296 - _c321*_c41 - _c324*_c41 - _c325*_c41 - _c328*_c41 - _c330*_c41 - _c332*_c41 - _c333*_c41 - _c334*_c41 - _c335*_c41 - _c355*_c41)) + _c0*(EI_rail*k_ballast_bed*k_pad*k_subgrade - _c125*k_pad - _c136*k_ballast_bed - _c143*k_subgrade - _c146*k_subgrade - _c349*_c38 - _c350*_c38 - _c351*_c38 - _c352*_c38 - _c353*_c38 - _c354*_c38), Omega*(Omega*(Omega*(Omega*(Omega*(Omega*(-8*Omega*_c366*v + _c0*(_c194*_c367 + _c195*_c367 + _c196*_c367 + _c197*_c367 + _c198*_c367)) + _c0*(_c164*_c212 + _c164*_c213 + _c164*_c214 + _c164*_c215 + _c164*_c216 + _c164*_c217 + _c164*_c218 + _c164*_c219 + _c164*_c220 + _c164*_c221 + _c164*_c222 + _c164*_c223)) + _c0*(-_c156*_c365 - _c159*_c364*rhoA_sleeper - _c159*_c365 - _c165*_c224 - _c165*_c225 - _c165*_c226 - _c165*_c227 - _c165*_c228 - _c165*_c229 - _c165*_c230 - _c165*_c231 - _c165*_c232 - _c165*_c233 - _c165*_c234 - _c165*_c236 - _c165*_c237 - _c165*_c315 - _c165*_c316)) + _c0*(-_c166*_c274 - _c166*_c275 - _c166*_c276 - _c166*_c277 - _c166*_c278 - _c166*_c279 - _c166*_c280 - _c166*_c281 - _c166*_c282 - _c166*_c283 - _c166*_c284 - _c166*_c285 - _c166*_c286 - _c166*_c287 - _c166*_c288 - _c166*_c289 - _c166*_c338 - _c166*_c339 - _c166*_c340 - _c166*_c341)) + _c0*(_c118*_c321 + _c118*_c322 + _c118*_c324 + _c118*_c325 + _c118*_c326 + _c118*_c329 + _c118*_c331 + _c118*_c335 + _c118*_c336 + _c118*_c337 + _c118*_c355 + _c156*_c363 + _c169*_c363 + _c171*_c363 + _c327*_c348 + _c348*_c83)) + _c0*(_c153*_c349 + _c153*_c350 + _c153*_c351 + _c153*_c352 + _c153*_c353 + _c153*_c354 + _c153*_c359 + _c153*_c360 + _c153*_c361 + _c153*_c362)) - _c368*v - _c369*v - _c370*v, Omega*(Omega*(Omega*(Omega*(Omega*(Omega*(Omega*(Omega*_c366 + _c0*(-_c194 - _c195 - _c196 - _c197 - _c198)) + _c0*(-_c212 - _c213 - _c214 - _c215 - _c216 - _c217 - _c218 - _c219 - _c220 - _c221 - _c222 - _c223)) + _c0*(_c224 + _c225 + _c226 + _c227 + _c228 + _c229 + _c230 + _c231 + _c232 + _c233 + _c234 + _c235 + _c236 + _c237 + _c238 + _c239 + _c315 + _c316)) + _c0*(_c274 + _c275 + _c276 + _c277 + _c278 + _c279 + _c280 + _c281 + _c282 + _c283 + _c284 + _c285 + _c286 + _c287 + _c288 + _c289 + _c338 + _c339 + _c340 + _c341)) + _c0*(-_c321 - _c322 - _c324 - _c325 - _c326 - _c328 - _c329 - _c330 - _c331 - _c332 - _c333 - _c334 - _c335 - _c336 - _c337 - _c355)) + _c0*(-_c349 - _c350 - _c351 - _c352 - _c353 - _c354 - _c359 - _c360 - _c361 - _c362)) + _c368 + _c369 + _c370) + _c144*k_subgrade,), Omega, v, axis=-1)
+    _c1 = rhoA_rail*rhoI_rail
+    _c2 = v**2
+    _c3 = EI_rail*rhoA_rail
+    _c4 = GA_rail*rhoI_rail
+    _c5 = 1j*c_pad
+    _c6 = EI_rail*_c5
+    _c7 = v**3
+    _c8 = 2*v
+    _c9 = GA_rail*rhoA_rail
+    _c10 = k_pad*rhoI_rail
+    _c11 = _c2*rhoI_rail
+    _c12 = _c5*v
+    _c13 = -_c12
+    _c14 = _c0*rhoI_rail
+    _c15 = _c14*rhoA_rail
+    _c16 = 1j*c_ballast_bed
+    _c17 = _c16*v
+    _c18 = 1j*c_subgrade
+    return ([_stack((_c0*(EI_rail*GA_rail + _c1*v**4 - _c2*_c3 - _c2*_c4), Omega*_c0*(-4*_c1*_c7 + _c3*_c8 + _c4*_c8) + _c0*(-_c6*v + 1j*_c7*c_pad*rhoI_rail), Omega*(Omega*_c0*(6*_c2*rhoA_rail*rhoI_rail - _c3 - _c4) + _c0*(-3*_c11*_c5 + _c6)) + _c0*(EI_rail*k_pad - _c10*_c2 - _c2*_c9), Omega*(Omega*(-4*Omega*_c15*v + 3*_c12*_c14) + _c0*(_c10*_c8 + _c8*_c9)) + _c13, Omega*(Omega*(Omega*(Omega*_c15 - _c14*_c5) + _c0*(-_c10 - _c9)) + _c5) + k_pad,), Omega, v, axis=-1), _stack((-_c2*rhoA_sleeper, Omega*_c8*rhoA_sleeper - _c12 - _c17, Omega*(Omega*(-rhoA_sleeper) + _c16 + _c5) + k_ballast_bed + k_pad,), Omega, v, axis=-1), _stack((-_c2*rhoA_ballast, Omega*_c8*rhoA_ballast - _c17 - _c18*v, Omega*(Omega*(-rhoA_ballast) + _c16 + _c18) + k_ballast_bed + k_subgrade,), Omega, v, axis=-1)], [_stack((_c0*(EI_rail - _c11), Omega*_c14*_c8, -Omega**2*_c14 + 1,), Omega, v, axis=-1), _stack((1,), Omega, v, axis=-1), _stack((1,), Omega, v, axis=-1)], [_stack((_c13, Omega*_c5 + k_pad,), Omega, v, axis=-1), _stack((-_c17, Omega*_c16 + k_ballast_bed,), Omega, v, axis=-1)])

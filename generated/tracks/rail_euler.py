@@ -3,15 +3,19 @@
 # track: rail_euler (declaration hash 1802180102a949a1)
 # Regenerate with `fourtrack generate`; CI runs `fourtrack generate --check`.
 # ----------------------------------------------------------------------------
-"""Transformed operators of the track ``rail_euler``: Euler-Bernoulli rail on a Kelvin-Voigt foundation (the paper's eq. 43).
+"""Transformed stack of the track ``rail_euler``: Euler-Bernoulli rail on a Kelvin-Voigt foundation (the paper's eq. 43).
 
 Layers, top first: rail (euler_bernoulli).
 Supports, under each layer: support (kelvin_voigt).
 
-All functions take numpy arrays that broadcast against each other: ``k`` in rad/m,
-``omega`` and ``Omega`` in rad/s, ``v`` in m/s, and ``params`` a mapping of the names in
-``PARAMETERS`` to floats (SI units).  Transform kernel ``exp(-i k x - i omega t)``; deflections
-positive downward.
+The stack ``K'(k, omega) w = d_1 p e_1`` is tridiagonal: ``K'_jj`` (the diagonal), the
+Timoshenko denominators ``d_j`` and the support impedances ``z_j`` give the off-diagonal
+entries ``K'_{j,j+1} = -z_j d_j`` and ``K'_{j+1,j} = -z_j d_{j+1}``.  This module gives those
+pieces; ``fourtrack.runtime.stack`` assembles ``D1``, the layer ratios and the moving-frame
+polynomials from them.  All functions take numpy arrays that broadcast against each other:
+``k`` in rad/m, ``omega`` and ``Omega`` in rad/s, ``v`` in m/s, and ``params`` a mapping of
+the names in ``PARAMETERS`` to floats (SI units).  Transform kernel ``exp(-i k x - i omega t)``;
+deflections positive downward.
 """
 
 import numpy as np
@@ -30,10 +34,12 @@ PARAMETERS: dict[str, tuple[str, str, str]] = {
     "c_support": ("N s/m^2", "viscous damping per unit length of the Kelvin-Voigt layer (support)", "nonnegative"),
 }
 """Parameter name -> (SI unit, meaning, allowed values: positive, nonnegative or any)."""
-NUMERATOR_DEGREES = (0,)
-"""Degree in ``k`` of the numerator of ``w_j / p`` for every layer ``j`` (moving frame)."""
-DENOMINATOR_DEGREE = 4
-"""Degree in ``k`` of the common denominator ``det K'(k, Omega - v k)``."""
+DIAGONAL_DEGREES = (4,)
+"""Degree in ``k`` of ``K'_jj(k, Omega - v k)`` for every layer."""
+SCALE_DEGREES = (0,)
+"""Degree in ``k`` of ``d_j(k, Omega - v k)`` for every layer."""
+SUPPORT_DEGREES = ()
+"""Degree in ``k`` of ``z_j(Omega - v k)`` for every support."""
 
 
 def _stack(values, *like, axis=0):
@@ -42,41 +48,28 @@ def _stack(values, *like, axis=0):
     return np.stack(arrays[: len(values)], axis=axis)
 
 
-def D1(k, omega, params):
-    """Condensed top-layer operator ``D1(k, omega) = p / w_1`` in N/m^2 (eq. 13)."""
+def stack_entries(k, omega, params):
+    """Values of ``(K'_jj, d_j, z_j)``, each stacked over layers (supports) on a new first axis.
+
+    Units: ``K'_jj`` and ``z_j`` in N/m^2 (times the dimensionless ``d_j``).
+    """
     EI_rail = params["EI_rail"]
     rhoA_rail = params["rhoA_rail"]
     k_support = params["k_support"]
     c_support = params["c_support"]
-    return EI_rail*k**4 + 1j*c_support*omega + k_support - omega**2*rhoA_rail
+    _t0 = 1j*c_support*omega + k_support
+    return (_stack((EI_rail*k**4 + _t0 - omega**2*rhoA_rail,), k, omega), _stack((1,), k, omega), _stack((_t0,), k, omega))
 
 
-def layer_ratios(k, omega, params):
-    """``w_j / w_1`` for every layer, stacked on a new first axis (eqs. 10–11, 14)."""
-    return _stack((1,), k, omega)
+def moving_stack(Omega, v, params):
+    """Coefficients in ``k`` of ``(K'_jj, d_j, z_j)`` in the moving frame ``omega = Omega - v k``.
 
-
-def support_forces(k, omega, params):
-    """Force per unit length (N/m^2, compression positive) in each support per unit ``w_1``.
-
-    Support ``j`` lies under layer ``j``; the last one is the foundation.
-    """
-    k_support = params["k_support"]
-    c_support = params["c_support"]
-    return _stack((1j*c_support*omega + k_support,), k, omega)
-
-
-def polynomial_coefficients(Omega, v, params):
-    """Numerators of ``w_j / p`` and their common denominator as polynomials in ``k``.
-
-    In the moving frame ``omega = Omega - v k``, ``w_j(k) / p(k) = num_j(k) / den(k)``.
-    Returns ``(num, den)`` with ``num`` of shape ``(n_layers, ..., max(NUMERATOR_DEGREES) + 1)``
-    and ``den`` of shape ``(..., DENOMINATOR_DEGREE + 1)``, highest power of ``k`` first
-    (``numpy.polyval`` order); lower-degree numerators are padded with leading zeros.
+    Returns three lists (layers, layers, supports) of arrays of shape ``(..., degree + 1)``,
+    highest power of ``k`` first (``numpy.polyval`` order).
     """
     EI_rail = params["EI_rail"]
     rhoA_rail = params["rhoA_rail"]
     k_support = params["k_support"]
     c_support = params["c_support"]
     _c0 = 1j*c_support
-    return np.stack([_stack((1,), Omega, v, axis=-1)]), _stack((EI_rail, 0, -rhoA_rail*v**2, Omega*(2*rhoA_rail*v) - _c0*v, Omega*(Omega*(-rhoA_rail) + _c0) + k_support,), Omega, v, axis=-1)
+    return ([_stack((EI_rail, 0, -rhoA_rail*v**2, Omega*(2*rhoA_rail*v) - _c0*v, Omega*(Omega*(-rhoA_rail) + _c0) + k_support,), Omega, v, axis=-1)], [_stack((1,), Omega, v, axis=-1)], [])

@@ -3,15 +3,19 @@
 # track: rail_timoshenko (declaration hash e989ef16566d9611)
 # Regenerate with `fourtrack generate`; CI runs `fourtrack generate --check`.
 # ----------------------------------------------------------------------------
-"""Transformed operators of the track ``rail_timoshenko``: Timoshenko rail on a Kelvin-Voigt foundation.
+"""Transformed stack of the track ``rail_timoshenko``: Timoshenko rail on a Kelvin-Voigt foundation.
 
 Layers, top first: rail (timoshenko).
 Supports, under each layer: support (kelvin_voigt).
 
-All functions take numpy arrays that broadcast against each other: ``k`` in rad/m,
-``omega`` and ``Omega`` in rad/s, ``v`` in m/s, and ``params`` a mapping of the names in
-``PARAMETERS`` to floats (SI units).  Transform kernel ``exp(-i k x - i omega t)``; deflections
-positive downward.
+The stack ``K'(k, omega) w = d_1 p e_1`` is tridiagonal: ``K'_jj`` (the diagonal), the
+Timoshenko denominators ``d_j`` and the support impedances ``z_j`` give the off-diagonal
+entries ``K'_{j,j+1} = -z_j d_j`` and ``K'_{j+1,j} = -z_j d_{j+1}``.  This module gives those
+pieces; ``fourtrack.runtime.stack`` assembles ``D1``, the layer ratios and the moving-frame
+polynomials from them.  All functions take numpy arrays that broadcast against each other:
+``k`` in rad/m, ``omega`` and ``Omega`` in rad/s, ``v`` in m/s, and ``params`` a mapping of
+the names in ``PARAMETERS`` to floats (SI units).  Transform kernel ``exp(-i k x - i omega t)``;
+deflections positive downward.
 """
 
 import numpy as np
@@ -32,10 +36,12 @@ PARAMETERS: dict[str, tuple[str, str, str]] = {
     "c_support": ("N s/m^2", "viscous damping per unit length of the Kelvin-Voigt layer (support)", "nonnegative"),
 }
 """Parameter name -> (SI unit, meaning, allowed values: positive, nonnegative or any)."""
-NUMERATOR_DEGREES = (2,)
-"""Degree in ``k`` of the numerator of ``w_j / p`` for every layer ``j`` (moving frame)."""
-DENOMINATOR_DEGREE = 4
-"""Degree in ``k`` of the common denominator ``det K'(k, Omega - v k)``."""
+DIAGONAL_DEGREES = (4,)
+"""Degree in ``k`` of ``K'_jj(k, Omega - v k)`` for every layer."""
+SCALE_DEGREES = (2,)
+"""Degree in ``k`` of ``d_j(k, Omega - v k)`` for every layer."""
+SUPPORT_DEGREES = ()
+"""Degree in ``k`` of ``z_j(Omega - v k)`` for every support."""
 
 
 def _stack(values, *like, axis=0):
@@ -44,49 +50,36 @@ def _stack(values, *like, axis=0):
     return np.stack(arrays[: len(values)], axis=axis)
 
 
-def D1(k, omega, params):
-    """Condensed top-layer operator ``D1(k, omega) = p / w_1`` in N/m^2 (eq. 13)."""
+def stack_entries(k, omega, params):
+    """Values of ``(K'_jj, d_j, z_j)``, each stacked over layers (supports) on a new first axis.
+
+    Units: ``K'_jj`` and ``z_j`` in N/m^2 (times the dimensionless ``d_j``).
+    """
     EI_rail = params["EI_rail"]
     GA_rail = params["GA_rail"]
     rhoA_rail = params["rhoA_rail"]
     rhoI_rail = params["rhoI_rail"]
     k_support = params["k_support"]
     c_support = params["c_support"]
-    _t0 = 1/GA_rail
-    _t1 = k**2
-    _t2 = EI_rail*_t0*_t1
-    _t3 = omega**2
-    _t4 = _t3*rhoI_rail
-    _t5 = _t0*_t4
-    _t6 = 1j*c_support
-    _t7 = _t6*omega
-    _t8 = _t3*rhoA_rail
-    _t9 = _t0*rhoI_rail
-    return (EI_rail*k**4 - _t1*_t4 + _t2*_t7 - _t2*_t8 + _t2*k_support - _t5*k_support - _t6*_t9*omega**3 + _t7 - _t8 + _t9*omega**4*rhoA_rail + k_support)/(_t2 - _t5 + 1)
+    _t0 = omega**2
+    _t1 = _t0*rhoA_rail
+    _t2 = k**2
+    _t3 = _t0*rhoI_rail
+    _t4 = 1/GA_rail
+    _t5 = EI_rail*_t2*_t4
+    _t6 = _t4*rhoI_rail
+    _t7 = _t3*_t4
+    _t8 = 1j*c_support
+    _t9 = _t8*omega
+    _t10 = _t9 + k_support
+    return (_stack((EI_rail*k**4 - _t1*_t5 - _t1 + _t10 - _t2*_t3 + _t5*_t9 + _t5*k_support - _t6*_t8*omega**3 + _t6*omega**4*rhoA_rail - _t7*k_support,), k, omega), _stack((_t5 - _t7 + 1,), k, omega), _stack((_t10,), k, omega))
 
 
-def layer_ratios(k, omega, params):
-    """``w_j / w_1`` for every layer, stacked on a new first axis (eqs. 10–11, 14)."""
-    return _stack((1,), k, omega)
+def moving_stack(Omega, v, params):
+    """Coefficients in ``k`` of ``(K'_jj, d_j, z_j)`` in the moving frame ``omega = Omega - v k``.
 
-
-def support_forces(k, omega, params):
-    """Force per unit length (N/m^2, compression positive) in each support per unit ``w_1``.
-
-    Support ``j`` lies under layer ``j``; the last one is the foundation.
-    """
-    k_support = params["k_support"]
-    c_support = params["c_support"]
-    return _stack((1j*c_support*omega + k_support,), k, omega)
-
-
-def polynomial_coefficients(Omega, v, params):
-    """Numerators of ``w_j / p`` and their common denominator as polynomials in ``k``.
-
-    In the moving frame ``omega = Omega - v k``, ``w_j(k) / p(k) = num_j(k) / den(k)``.
-    Returns ``(num, den)`` with ``num`` of shape ``(n_layers, ..., max(NUMERATOR_DEGREES) + 1)``
-    and ``den`` of shape ``(..., DENOMINATOR_DEGREE + 1)``, highest power of ``k`` first
-    (``numpy.polyval`` order); lower-degree numerators are padded with leading zeros.
+    Returns three lists (layers, layers, supports) of arrays of shape ``(..., degree + 1)``,
+    highest power of ``k`` first (``numpy.polyval`` order).
     """
     EI_rail = params["EI_rail"]
     GA_rail = params["GA_rail"]
@@ -95,18 +88,18 @@ def polynomial_coefficients(Omega, v, params):
     k_support = params["k_support"]
     c_support = params["c_support"]
     _c0 = 1/GA_rail
-    _c1 = v**2
-    _c2 = _c1*rhoI_rail
-    _c3 = _c0*rhoI_rail
-    _c4 = 2*v
-    _c5 = rhoA_rail*rhoI_rail
-    _c6 = EI_rail*rhoA_rail
-    _c7 = 1j*c_support
-    _c8 = EI_rail*_c7
-    _c9 = v**3
-    _c10 = GA_rail*rhoI_rail
-    _c11 = GA_rail*rhoA_rail
-    _c12 = _c7*v
-    _c13 = k_support*rhoI_rail
-    _c14 = _c3*rhoA_rail
-    return np.stack([_stack((_c0*(EI_rail - _c2), Omega*_c3*_c4, -Omega**2*_c3 + 1,), Omega, v, axis=-1)]), _stack((_c0*(EI_rail*GA_rail - GA_rail*_c2 - _c1*_c6 + _c5*v**4), Omega*_c0*(_c10*_c4 + _c4*_c6 - 4*_c5*_c9) + _c0*(-_c8*v + 1j*_c9*c_support*rhoI_rail), Omega*(Omega*_c0*(6*_c1*rhoA_rail*rhoI_rail - _c10 - _c6) + _c0*(-3*_c2*_c7 + _c8)) + _c0*(EI_rail*k_support - _c1*_c11 - _c2*k_support), Omega*(Omega*(-4*Omega*_c14*v + 3*_c12*_c3) + _c0*(_c11*_c4 + _c13*_c4)) - _c12, Omega*(Omega*(Omega*(Omega*_c14 - _c3*_c7) + _c0*(-_c11 - _c13)) + _c7) + k_support,), Omega, v, axis=-1)
+    _c1 = rhoA_rail*rhoI_rail
+    _c2 = v**2
+    _c3 = EI_rail*rhoA_rail
+    _c4 = GA_rail*rhoI_rail
+    _c5 = 1j*c_support
+    _c6 = EI_rail*_c5
+    _c7 = v**3
+    _c8 = 2*v
+    _c9 = GA_rail*rhoA_rail
+    _c10 = k_support*rhoI_rail
+    _c11 = _c2*rhoI_rail
+    _c12 = _c5*v
+    _c13 = _c0*rhoI_rail
+    _c14 = _c13*rhoA_rail
+    return ([_stack((_c0*(EI_rail*GA_rail + _c1*v**4 - _c2*_c3 - _c2*_c4), Omega*_c0*(-4*_c1*_c7 + _c3*_c8 + _c4*_c8) + _c0*(-_c6*v + 1j*_c7*c_support*rhoI_rail), Omega*(Omega*_c0*(6*_c2*rhoA_rail*rhoI_rail - _c3 - _c4) + _c0*(-3*_c11*_c5 + _c6)) + _c0*(EI_rail*k_support - _c10*_c2 - _c2*_c9), Omega*(Omega*(-4*Omega*_c14*v + 3*_c12*_c13) + _c0*(_c10*_c8 + _c8*_c9)) - _c12, Omega*(Omega*(Omega*(Omega*_c14 - _c13*_c5) + _c0*(-_c10 - _c9)) + _c5) + k_support,), Omega, v, axis=-1)], [_stack((_c0*(EI_rail - _c11), Omega*_c13*_c8, -Omega**2*_c13 + 1,), Omega, v, axis=-1)], [])

@@ -3,15 +3,19 @@
 # track: slab_track (declaration hash dbdce6daa86234d1)
 # Regenerate with `fourtrack generate`; CI runs `fourtrack generate --check`.
 # ----------------------------------------------------------------------------
-"""Transformed operators of the track ``slab_track``: Timoshenko rail on pads on a Timoshenko slab on a Winkler subgrade (the paper's Fig. 1a).
+"""Transformed stack of the track ``slab_track``: Timoshenko rail on pads on a Timoshenko slab on a Winkler subgrade (the paper's Fig. 1a).
 
 Layers, top first: rail (timoshenko), slab (timoshenko).
 Supports, under each layer: pad (kelvin_voigt), subgrade (kelvin_voigt).
 
-All functions take numpy arrays that broadcast against each other: ``k`` in rad/m,
-``omega`` and ``Omega`` in rad/s, ``v`` in m/s, and ``params`` a mapping of the names in
-``PARAMETERS`` to floats (SI units).  Transform kernel ``exp(-i k x - i omega t)``; deflections
-positive downward.
+The stack ``K'(k, omega) w = d_1 p e_1`` is tridiagonal: ``K'_jj`` (the diagonal), the
+Timoshenko denominators ``d_j`` and the support impedances ``z_j`` give the off-diagonal
+entries ``K'_{j,j+1} = -z_j d_j`` and ``K'_{j+1,j} = -z_j d_{j+1}``.  This module gives those
+pieces; ``fourtrack.runtime.stack`` assembles ``D1``, the layer ratios and the moving-frame
+polynomials from them.  All functions take numpy arrays that broadcast against each other:
+``k`` in rad/m, ``omega`` and ``Omega`` in rad/s, ``v`` in m/s, and ``params`` a mapping of
+the names in ``PARAMETERS`` to floats (SI units).  Transform kernel ``exp(-i k x - i omega t)``;
+deflections positive downward.
 """
 
 import numpy as np
@@ -38,10 +42,12 @@ PARAMETERS: dict[str, tuple[str, str, str]] = {
     "c_subgrade": ("N s/m^2", "viscous damping per unit length of the Kelvin-Voigt layer (subgrade)", "nonnegative"),
 }
 """Parameter name -> (SI unit, meaning, allowed values: positive, nonnegative or any)."""
-NUMERATOR_DEGREES = (6, 5)
-"""Degree in ``k`` of the numerator of ``w_j / p`` for every layer ``j`` (moving frame)."""
-DENOMINATOR_DEGREE = 8
-"""Degree in ``k`` of the common denominator ``det K'(k, Omega - v k)``."""
+DIAGONAL_DEGREES = (4, 4)
+"""Degree in ``k`` of ``K'_jj(k, Omega - v k)`` for every layer."""
+SCALE_DEGREES = (2, 2)
+"""Degree in ``k`` of ``d_j(k, Omega - v k)`` for every layer."""
+SUPPORT_DEGREES = (1,)
+"""Degree in ``k`` of ``z_j(Omega - v k)`` for every support."""
 
 
 def _stack(values, *like, axis=0):
@@ -50,166 +56,10 @@ def _stack(values, *like, axis=0):
     return np.stack(arrays[: len(values)], axis=axis)
 
 
-def D1(k, omega, params):
-    """Condensed top-layer operator ``D1(k, omega) = p / w_1`` in N/m^2 (eq. 13)."""
-    EI_rail = params["EI_rail"]
-    GA_rail = params["GA_rail"]
-    rhoA_rail = params["rhoA_rail"]
-    rhoI_rail = params["rhoI_rail"]
-    k_pad = params["k_pad"]
-    c_pad = params["c_pad"]
-    EI_slab = params["EI_slab"]
-    GA_slab = params["GA_slab"]
-    rhoA_slab = params["rhoA_slab"]
-    rhoI_slab = params["rhoI_slab"]
-    k_subgrade = params["k_subgrade"]
-    c_subgrade = params["c_subgrade"]
-    _t0 = 1/GA_rail
-    _t1 = 1/GA_slab
-    _t2 = k**2
-    _t3 = EI_rail*_t2
-    _t4 = omega**2
-    _t5 = _t4*rhoI_rail
-    _t6 = 1j*omega
-    _t7 = _t6*c_pad
-    _t8 = _t6*c_subgrade
-    _t9 = k**4
-    _t10 = EI_slab*_t9
-    _t11 = _t4*rhoA_slab
-    _t12 = _t4*rhoI_slab
-    _t13 = _t12*_t2
-    _t14 = _t1*k_pad
-    _t15 = EI_slab*_t2
-    _t16 = _t1*k_subgrade
-    _t17 = _t1*rhoI_slab
-    _t18 = omega**4
-    _t19 = 1j*c_pad
-    _t20 = omega**3
-    _t21 = _t17*_t20
-    _t22 = 1j*c_subgrade
-    _t23 = _t1*_t15
-    _t24 = GA_rail*GA_slab
-    _t25 = c_pad*c_subgrade
-    _t26 = _t25*_t4
-    _t27 = _t24*k_pad
-    _t28 = _t4*rhoA_rail
-    _t29 = _t24*k_subgrade
-    _t30 = k_pad*k_subgrade
-    _t31 = omega**6
-    _t32 = _t31*rhoA_rail*rhoA_slab
-    _t33 = GA_rail*rhoI_slab
-    _t34 = GA_slab*rhoI_rail
-    _t35 = rhoI_rail*rhoI_slab
-    _t36 = _t31*_t35
-    _t37 = _t36*k_pad
-    _t38 = _t36*rhoA_rail
-    _t39 = k**6
-    _t40 = _t19*_t20
-    _t41 = _t24*_t40
-    _t42 = _t20*_t22
-    _t43 = _t42*rhoA_rail
-    _t44 = GA_rail*k_subgrade
-    _t45 = _t40*rhoI_slab
-    _t46 = GA_rail*k_pad
-    _t47 = _t42*rhoI_slab
-    _t48 = _t34*_t40
-    _t49 = GA_slab*k_pad
-    _t50 = _t42*rhoI_rail
-    _t51 = omega**7
-    _t52 = _t19*_t35*_t51
-    _t53 = omega**5
-    _t54 = EI_rail*EI_slab*_t39
-    _t55 = EI_rail*_t10
-    _t56 = _t55*k_pad
-    _t57 = _t28*k_subgrade
-    _t58 = EI_rail*_t9
-    _t59 = _t24*_t39
-    _t60 = _t12*_t58
-    _t61 = _t3*_t49
-    _t62 = GA_slab*_t3
-    _t63 = _t15*_t46
-    _t64 = _t10*_t5
-    _t65 = _t2*_t5
-    _t66 = _t40*_t55
-    _t67 = _t33*_t58
-    _t68 = _t40*_t62
-    _t69 = GA_rail*_t15
-    _t70 = _t40*_t69
-    _t71 = GA_rail*_t10
-    _t72 = _t40*rhoI_rail
-    _t73 = _t2*_t24
-    return _t0*_t1*(EI_rail*EI_slab*GA_rail*GA_slab*k**8 + 1j*EI_rail*EI_slab*GA_rail*_t39*c_pad*omega + 1j*EI_rail*EI_slab*GA_rail*_t39*c_subgrade*omega + EI_rail*EI_slab*GA_rail*_t39*k_pad + EI_rail*EI_slab*GA_rail*_t39*k_subgrade + 1j*EI_rail*EI_slab*GA_slab*_t39*c_pad*omega + EI_rail*EI_slab*GA_slab*_t39*k_pad + EI_rail*EI_slab*_t18*_t9*rhoA_rail*rhoA_slab + 1j*EI_rail*EI_slab*_t9*c_pad*k_subgrade*omega + 1j*EI_rail*EI_slab*_t9*c_subgrade*k_pad*omega + EI_rail*EI_slab*_t9*k_pad*k_subgrade + 1j*EI_rail*GA_rail*GA_slab*_t9*c_pad*omega + 1j*EI_rail*GA_rail*GA_slab*_t9*c_subgrade*omega + EI_rail*GA_rail*GA_slab*_t9*k_pad + EI_rail*GA_rail*GA_slab*_t9*k_subgrade + EI_rail*GA_rail*_t18*_t9*rhoA_slab*rhoI_slab + EI_rail*GA_slab*_t18*_t2*rhoA_rail*rhoA_slab + EI_rail*GA_slab*_t18*_t9*rhoA_rail*rhoI_slab + 1j*EI_rail*GA_slab*_t2*c_pad*k_subgrade*omega + 1j*EI_rail*GA_slab*_t2*c_subgrade*k_pad*omega + EI_rail*GA_slab*_t2*k_pad*k_subgrade - EI_rail*_t12*_t59 + EI_rail*_t18*_t2*c_pad*c_subgrade*rhoI_slab + EI_rail*_t18*_t2*k_pad*rhoA_rail*rhoI_slab + EI_rail*_t18*_t2*k_pad*rhoA_slab*rhoI_slab + EI_rail*_t18*_t2*k_subgrade*rhoA_rail*rhoI_slab + 1j*EI_rail*_t2*_t53*c_pad*rhoA_rail*rhoI_slab + 1j*EI_rail*_t2*_t53*c_pad*rhoA_slab*rhoI_slab + 1j*EI_rail*_t2*_t53*c_subgrade*rhoA_rail*rhoI_slab + 1j*EI_slab*GA_rail*GA_slab*_t9*c_pad*omega + EI_slab*GA_rail*GA_slab*_t9*k_pad + EI_slab*GA_rail*_t18*_t2*rhoA_rail*rhoA_slab + EI_slab*GA_rail*_t18*_t9*rhoA_slab*rhoI_rail + 1j*EI_slab*GA_rail*_t2*c_pad*k_subgrade*omega + 1j*EI_slab*GA_rail*_t2*c_subgrade*k_pad*omega + EI_slab*GA_rail*_t2*k_pad*k_subgrade + EI_slab*GA_slab*_t18*_t9*rhoA_rail*rhoI_rail + EI_slab*_t18*_t2*c_pad*c_subgrade*rhoI_rail + EI_slab*_t18*_t2*k_pad*rhoA_rail*rhoI_rail + EI_slab*_t18*_t2*k_pad*rhoA_slab*rhoI_rail + EI_slab*_t18*_t2*k_subgrade*rhoA_rail*rhoI_rail + 1j*EI_slab*_t2*_t53*c_pad*rhoA_rail*rhoI_rail + 1j*EI_slab*_t2*_t53*c_pad*rhoA_slab*rhoI_rail + 1j*EI_slab*_t2*_t53*c_subgrade*rhoA_rail*rhoI_rail - EI_slab*_t5*_t59 + GA_rail*GA_slab*_t18*_t2*rhoA_rail*rhoI_slab + GA_rail*GA_slab*_t18*_t2*rhoA_slab*rhoI_rail + GA_rail*GA_slab*_t18*_t9*rhoI_rail*rhoI_slab + GA_rail*GA_slab*_t18*rhoA_rail*rhoA_slab + 1j*GA_rail*GA_slab*c_pad*k_subgrade*omega + 1j*GA_rail*GA_slab*c_subgrade*k_pad*omega + GA_rail*GA_slab*k_pad*k_subgrade - GA_rail*_t11*_t54 - GA_rail*_t12*_t30 - GA_rail*_t15*_t25*_t4 + GA_rail*_t18*_t2*k_pad*rhoI_rail*rhoI_slab + GA_rail*_t18*_t2*k_subgrade*rhoI_rail*rhoI_slab + GA_rail*_t18*c_pad*c_subgrade*rhoI_slab + GA_rail*_t18*k_pad*rhoA_rail*rhoI_slab + GA_rail*_t18*k_pad*rhoA_slab*rhoI_slab + GA_rail*_t18*k_subgrade*rhoA_rail*rhoI_slab - GA_rail*_t2*_t36*rhoA_slab + 1j*GA_rail*_t2*_t53*c_pad*rhoI_rail*rhoI_slab + 1j*GA_rail*_t2*_t53*c_subgrade*rhoI_rail*rhoI_slab + 1j*GA_rail*_t53*c_pad*rhoA_rail*rhoI_slab + 1j*GA_rail*_t53*c_pad*rhoA_slab*rhoI_slab + 1j*GA_rail*_t53*c_subgrade*rhoA_rail*rhoI_slab + GA_slab*_t18*_t2*k_pad*rhoI_rail*rhoI_slab + GA_slab*_t18*c_pad*c_subgrade*rhoI_rail + GA_slab*_t18*k_pad*rhoA_rail*rhoI_rail + GA_slab*_t18*k_pad*rhoA_slab*rhoI_rail + GA_slab*_t18*k_subgrade*rhoA_rail*rhoI_rail - GA_slab*_t2*_t38 + 1j*GA_slab*_t2*_t53*c_pad*rhoI_rail*rhoI_slab - GA_slab*_t25*_t3*_t4 - GA_slab*_t28*_t54 - GA_slab*_t30*_t5 - GA_slab*_t45*_t58 + 1j*GA_slab*_t53*c_pad*rhoA_rail*rhoI_rail + 1j*GA_slab*_t53*c_pad*rhoA_slab*rhoI_rail + 1j*GA_slab*_t53*c_subgrade*rhoA_rail*rhoI_rail - _t10*_t24*_t28 - _t10*_t48 - _t11*_t24*_t58 - _t11*_t27 - _t11*_t56 - _t11*_t61 - _t11*_t63 - _t12*_t3*_t30 - _t13*_t27 - _t15*_t28*_t44 - _t15*_t30*_t5 - _t15*_t32*rhoI_rail - _t15*_t50*k_pad - _t15*_t72*k_subgrade + _t18*k_pad*k_subgrade*rhoI_rail*rhoI_slab - _t22*_t35*_t51*rhoA_rail - _t24*_t26 - _t24*_t43 - _t25*_t36 - _t26*_t55 - _t27*_t28 - _t27*_t65 - _t28*_t29 - _t28*_t56 - _t28*_t61 - _t28*_t63 - _t29*_t65 - _t3*_t32*rhoI_slab - _t3*_t45*k_subgrade - _t3*_t47*k_pad - _t32*_t33 - _t32*_t34 - _t37*rhoA_rail - _t37*rhoA_slab - _t38*k_subgrade - _t40*_t67 - _t41*rhoA_rail - _t41*rhoA_slab - _t42*_t67 - _t43*_t55 - _t43*_t62 - _t43*_t69 - _t44*_t45 - _t44*_t60 - _t44*_t64 - _t45*_t73 - _t46*_t47 - _t46*_t60 - _t46*_t64 - _t48*k_subgrade - _t49*_t50 - _t49*_t60 - _t49*_t64 - _t50*_t71 - _t50*_t73 - _t52*rhoA_rail - _t52*rhoA_slab + 1j*_t53*c_pad*k_subgrade*rhoI_rail*rhoI_slab + 1j*_t53*c_subgrade*k_pad*rhoI_rail*rhoI_slab - _t55*_t57 - _t57*_t62 - _t66*rhoA_rail - _t66*rhoA_slab - _t68*rhoA_rail - _t68*rhoA_slab - _t70*rhoA_rail - _t70*rhoA_slab - _t71*_t72 - _t72*_t73 + omega**8*rhoA_rail*rhoA_slab*rhoI_rail*rhoI_slab)/((_t0*_t3 - _t0*_t5 + 1)*(_t10 - _t11*_t23 - _t11 - _t12*_t14 - _t12*_t16 - _t13 + _t14*_t15 + _t15*_t16 + _t17*_t18*rhoA_slab - _t19*_t21 - _t21*_t22 + _t23*_t7 + _t23*_t8 + _t7 + _t8 + k_pad + k_subgrade))
+def stack_entries(k, omega, params):
+    """Values of ``(K'_jj, d_j, z_j)``, each stacked over layers (supports) on a new first axis.
 
-
-def layer_ratios(k, omega, params):
-    """``w_j / w_1`` for every layer, stacked on a new first axis (eqs. 10–11, 14)."""
-    k_pad = params["k_pad"]
-    c_pad = params["c_pad"]
-    EI_slab = params["EI_slab"]
-    GA_slab = params["GA_slab"]
-    rhoA_slab = params["rhoA_slab"]
-    rhoI_slab = params["rhoI_slab"]
-    k_subgrade = params["k_subgrade"]
-    c_subgrade = params["c_subgrade"]
-    _t0 = 1j*omega
-    _t1 = _t0*c_pad
-    _t2 = 1/GA_slab
-    _t3 = _t2*k_pad
-    _t4 = k**2
-    _t5 = EI_slab*_t4
-    _t6 = omega**2
-    _t7 = _t6*rhoI_slab
-    _t8 = _t2*rhoI_slab
-    _t9 = 1j*_t8*omega**3
-    _t10 = _t2*_t5
-    _t11 = _t1*_t10 + _t1 + _t3*_t5 - _t3*_t7 - _t9*c_pad + k_pad
-    _t12 = _t6*rhoA_slab
-    _t13 = _t0*c_subgrade
-    _t14 = _t2*k_subgrade
-    return _stack((1, _t11/(EI_slab*k**4 - _t10*_t12 + _t10*_t13 + _t11 - _t12 + _t13 + _t14*_t5 - _t14*_t7 - _t4*_t7 + _t8*omega**4*rhoA_slab - _t9*c_subgrade + k_subgrade),), k, omega)
-
-
-def support_forces(k, omega, params):
-    """Force per unit length (N/m^2, compression positive) in each support per unit ``w_1``.
-
-    Support ``j`` lies under layer ``j``; the last one is the foundation.
-    """
-    k_pad = params["k_pad"]
-    c_pad = params["c_pad"]
-    EI_slab = params["EI_slab"]
-    GA_slab = params["GA_slab"]
-    rhoA_slab = params["rhoA_slab"]
-    rhoI_slab = params["rhoI_slab"]
-    k_subgrade = params["k_subgrade"]
-    c_subgrade = params["c_subgrade"]
-    _t0 = 1j*omega
-    _t1 = _t0*c_pad
-    _t2 = _t1 + k_pad
-    _t3 = 1/GA_slab
-    _t4 = _t3*k_pad
-    _t5 = k**2
-    _t6 = EI_slab*_t5
-    _t7 = omega**2
-    _t8 = _t7*rhoI_slab
-    _t9 = _t3*rhoI_slab
-    _t10 = 1j*_t9*omega**3
-    _t11 = _t3*_t6
-    _t12 = _t1*_t11 - _t10*c_pad + _t2 + _t4*_t6 - _t4*_t8
-    _t13 = _t7*rhoA_slab
-    _t14 = _t3*k_subgrade
-    _t15 = _t0*c_subgrade
-    _t16 = _t15 + k_subgrade
-    _t17 = _t12/(EI_slab*k**4 - _t10*c_subgrade - _t11*_t13 + _t11*_t15 + _t12 - _t13 + _t14*_t6 - _t14*_t8 + _t16 - _t5*_t8 + _t9*omega**4*rhoA_slab)
-    return _stack((_t2*(1 - _t17), _t16*_t17,), k, omega)
-
-
-def polynomial_coefficients(Omega, v, params):
-    """Numerators of ``w_j / p`` and their common denominator as polynomials in ``k``.
-
-    In the moving frame ``omega = Omega - v k``, ``w_j(k) / p(k) = num_j(k) / den(k)``.
-    Returns ``(num, den)`` with ``num`` of shape ``(n_layers, ..., max(NUMERATOR_DEGREES) + 1)``
-    and ``den`` of shape ``(..., DENOMINATOR_DEGREE + 1)``, highest power of ``k`` first
-    (``numpy.polyval`` order); lower-degree numerators are padded with leading zeros.
+    Units: ``K'_jj`` and ``z_j`` in N/m^2 (times the dimensionless ``d_j``).
     """
     EI_rail = params["EI_rail"]
     GA_rail = params["GA_rail"]
@@ -223,286 +73,81 @@ def polynomial_coefficients(Omega, v, params):
     rhoI_slab = params["rhoI_slab"]
     k_subgrade = params["k_subgrade"]
     c_subgrade = params["c_subgrade"]
-    _c0 = EI_rail*EI_slab
-    _c1 = GA_slab*_c0
-    _c2 = v**4
-    _c3 = EI_rail*rhoI_slab
-    _c4 = _c3*rhoA_slab
-    _c5 = _c2*_c4
-    _c6 = EI_slab*rhoA_slab
-    _c7 = _c6*rhoI_rail
-    _c8 = _c2*_c7
-    _c9 = GA_slab*rhoI_slab
-    _c10 = _c9*rhoI_rail
-    _c11 = _c10*_c2
-    _c12 = v**2
-    _c13 = _c0*rhoA_slab
-    _c14 = _c12*_c13
-    _c15 = GA_slab*_c3
-    _c16 = _c12*_c15
-    _c17 = EI_slab*GA_slab
-    _c18 = _c17*rhoI_rail
-    _c19 = _c12*_c18
-    _c20 = v**6
-    _c21 = rhoI_rail*rhoI_slab
-    _c22 = _c21*rhoA_slab
-    _c23 = _c20*_c22
-    _c24 = 1/(GA_rail*GA_slab)
-    _c25 = 2*v
-    _c26 = v**3
-    _c27 = 4*_c26
-    _c28 = v**5
-    _c29 = 6*_c28
-    _c30 = 1j*c_subgrade
-    _c31 = _c30*v
-    _c32 = _c0*_c31
-    _c33 = _c21*_c30
-    _c34 = _c28*_c33
-    _c35 = 1j*c_pad
-    _c36 = _c35*v
-    _c37 = _c0*_c36
-    _c38 = _c21*_c35
-    _c39 = _c28*_c38
-    _c40 = -1j*EI_rail*_c26*c_pad*rhoI_slab - 1j*EI_slab*_c26*c_pad*rhoI_rail + _c37 + _c39
-    _c41 = _c0*k_subgrade
-    _c42 = GA_rail*_c17
-    _c43 = GA_rail*rhoA_slab
-    _c44 = _c43*rhoI_slab
-    _c45 = _c2*_c44
-    _c46 = GA_slab*rhoI_rail
-    _c47 = _c46*rhoA_slab
-    _c48 = _c2*_c47
-    _c49 = _c21*k_subgrade
-    _c50 = _c2*_c49
-    _c51 = EI_rail*GA_slab
-    _c52 = _c51*rhoA_slab
-    _c53 = _c12*_c52
-    _c54 = _c3*k_subgrade
-    _c55 = _c12*_c54
-    _c56 = GA_rail*_c6
-    _c57 = _c12*_c56
-    _c58 = EI_slab*rhoI_rail
-    _c59 = _c58*k_subgrade
-    _c60 = _c12*_c59
-    _c61 = GA_rail*_c9
-    _c62 = _c12*_c61
-    _c63 = _c0*k_pad
-    _c64 = _c21*k_pad
-    _c65 = _c2*_c64
-    _c66 = _c3*k_pad
-    _c67 = _c12*_c66
-    _c68 = _c58*k_pad
-    _c69 = _c12*_c68
-    _c70 = _c63 + _c65 - _c67 - _c69
-    _c71 = 15*_c22
-    _c72 = _c0*_c30
-    _c73 = _c3*_c30
-    _c74 = 3*_c12
-    _c75 = _c30*_c58
-    _c76 = 5*_c2
-    _c77 = _c0*_c35
-    _c78 = _c3*_c35
-    _c79 = _c35*_c58
-    _c80 = _c38*_c76 - _c74*_c78 - _c74*_c79 + _c77
-    _c81 = _c31*_c51
-    _c82 = EI_slab*GA_rail
-    _c83 = _c31*_c82
-    _c84 = _c36*_c51
-    _c85 = _c36*_c82
-    _c86 = -1j*GA_rail*_c26*c_pad*rhoI_slab - 1j*GA_slab*_c26*c_pad*rhoI_rail + _c84 + _c85
-    _c87 = _c25*_c66 + _c25*_c68 - _c27*_c64
-    _c88 = 4*v
-    _c89 = 10*_c26
-    _c90 = 3*_c3
-    _c91 = _c31*_c90
-    _c92 = 3*_c58
-    _c93 = _c31*_c92
-    _c94 = _c36*_c90
-    _c95 = _c36*_c92
-    _c96 = -_c38*_c89 + _c94 + _c95
-    _c97 = GA_slab*_c43
-    _c98 = _c12*_c97
-    _c99 = GA_rail*rhoI_slab
-    _c100 = _c99*k_pad
-    _c101 = _c100*_c12
-    _c102 = _c99*k_subgrade
-    _c103 = _c102*_c12
-    _c104 = _c46*k_pad
-    _c105 = _c104*_c12
-    _c106 = _c46*k_subgrade
-    _c107 = _c106*_c12
-    _c108 = _c30*_c51
-    _c109 = _c30*_c82
-    _c110 = _c30*_c99
-    _c111 = _c30*_c46
-    _c112 = _c35*_c51
-    _c113 = _c35*_c82
-    _c114 = _c35*_c99
-    _c115 = _c35*_c46
-    _c116 = _c112 + _c113 - _c114*_c74 - _c115*_c74
-    _c117 = -6*_c12*k_pad*rhoI_rail*rhoI_slab + _c66 + _c68
-    _c118 = -10*1j*_c12*c_pad*rhoI_rail*rhoI_slab + _c78 + _c79
-    _c119 = _c100*_c25 + _c104*_c25
-    _c120 = 3*_c99
-    _c121 = 3*_c46
-    _c122 = _c121*_c31
-    _c123 = _c121*_c36
-    _c124 = _c120*_c36 + _c123
-    _c125 = _c64*_c88
-    _c126 = _c22*_c24
-    _c127 = 6*v
-    _c128 = 5*_c21
-    _c129 = _c128*_c36
-    _c130 = _c128*_c31
-    _c131 = _c100 + _c104
-    _c132 = _c114 + _c115
-    _c133 = _c51*k_pad
-    _c134 = _c82*k_pad
-    _c135 = _c13*rhoA_rail
-    _c136 = _c15*rhoA_rail
-    _c137 = _c18*rhoA_rail
-    _c138 = _c22*rhoA_rail
-    _c139 = _c1*rhoA_rail
-    _c140 = _c4*rhoA_rail
-    _c141 = _c7*rhoA_rail
-    _c142 = _c44*rhoI_rail
-    _c143 = _c10*rhoA_rail
-    _c144 = GA_rail*_c13
-    _c145 = GA_rail*_c15
-    _c146 = GA_rail*_c18
-    _c147 = GA_rail*_c4
-    _c148 = GA_rail*_c7
-    _c149 = GA_rail*_c10
-    _c150 = v**7
-    _c151 = _c78*rhoA_rail
-    _c152 = _c35*_c4
-    _c153 = _c73*rhoA_rail
-    _c154 = _c79*rhoA_rail
-    _c155 = _c35*_c7
-    _c156 = _c75*rhoA_rail
-    _c157 = _c10*_c35
-    _c158 = _c52*rhoA_rail
-    _c159 = c_pad*c_subgrade
-    _c160 = _c159*_c3
-    _c161 = _c66*rhoA_rail
-    _c162 = _c54*rhoA_rail
-    _c163 = _c56*rhoA_rail
-    _c164 = _c159*_c58
-    _c165 = _c68*rhoA_rail
-    _c166 = _c59*rhoA_rail
-    _c167 = _c61*rhoA_rail
-    _c168 = _c43*_c46
-    _c169 = _c0*_c159
-    _c170 = _c63*rhoA_rail
-    _c171 = _c41*rhoA_rail
-    _c172 = _c42*rhoA_rail
-    _c173 = _c44*rhoA_rail
-    _c174 = _c47*rhoA_rail
-    _c175 = _c159*_c21
-    _c176 = _c64*rhoA_rail
-    _c177 = _c64*rhoA_slab
-    _c178 = _c49*rhoA_rail
-    _c179 = 15*rhoA_rail
-    _c180 = _c77*rhoA_rail
-    _c181 = 3*_c35
-    _c182 = _c72*rhoA_rail
-    _c183 = GA_rail*_c78
-    _c184 = GA_rail*_c73
-    _c185 = 5*_c35
-    _c186 = GA_rail*_c79
-    _c187 = GA_rail*_c75
-    _c188 = GA_rail*_c38
-    _c189 = GA_rail*_c33
-    _c190 = _c38*rhoA_rail
-    _c191 = 7*_c20
-    _c192 = _c33*rhoA_rail
-    _c193 = _c114*rhoA_rail
-    _c194 = _c35*_c44
-    _c195 = _c110*rhoA_rail
-    _c196 = _c115*rhoA_rail
-    _c197 = _c35*_c47
-    _c198 = _c111*rhoA_rail
-    _c199 = _c35*_c49
-    _c200 = _c30*_c64
-    _c201 = _c13*k_pad
-    _c202 = GA_rail*_c52
-    _c203 = GA_rail*_c66
-    _c204 = GA_rail*_c54
-    _c205 = _c15*k_pad
-    _c206 = GA_rail*_c68
-    _c207 = GA_rail*_c59
-    _c208 = _c18*k_pad
-    _c209 = _c4*k_pad
-    _c210 = _c7*k_pad
-    _c211 = GA_rail*_c64
-    _c212 = GA_rail*_c49
-    _c213 = _c10*k_pad
-    _c214 = 56*_c138
-    _c215 = 3*rhoA_rail
-    _c216 = 3*_c36
-    _c217 = 10*rhoA_rail
-    _c218 = 21*rhoA_rail
-    _c219 = _c22*_c35
-    _c220 = 21*_c219
-    _c221 = k_pad*k_subgrade
-    _c222 = _c51*k_subgrade
-    _c223 = _c97*rhoA_rail
-    _c224 = _c159*_c99
-    _c225 = _c100*rhoA_rail
-    _c226 = _c102*rhoA_rail
-    _c227 = _c159*_c46
-    _c228 = _c104*rhoA_rail
-    _c229 = _c106*rhoA_rail
-    _c230 = _c21*_c221
-    _c231 = _c159*_c51
-    _c232 = _c133*rhoA_rail
-    _c233 = _c222*rhoA_rail
-    _c234 = _c221*_c3
-    _c235 = _c159*_c82
-    _c236 = _c134*rhoA_rail
-    _c237 = _c82*k_subgrade
-    _c238 = _c237*rhoA_rail
-    _c239 = _c221*_c58
-    _c240 = _c112*rhoA_rail
-    _c241 = _c108*rhoA_rail
-    _c242 = 3*_c30
-    _c243 = _c113*rhoA_rail
-    _c244 = _c109*rhoA_rail
-    _c245 = GA_rail*_c115
-    _c246 = GA_rail*_c111
-    _c247 = 15*_c12
-    _c248 = 35*_c2
-    _c249 = GA_rail*GA_slab
-    _c250 = _c249*rhoA_rail
-    _c251 = _c250*_c35
-    _c252 = _c35*_c97
-    _c253 = _c250*_c30
-    _c254 = _c102*_c35
-    _c255 = _c100*_c30
-    _c256 = _c106*_c35
-    _c257 = _c104*_c30
-    _c258 = _c52*k_pad
-    _c259 = _c56*k_pad
-    _c260 = GA_rail*_c104
-    _c261 = _c61*k_pad
-    _c262 = GA_rail*_c106
-    _c263 = _c44*k_pad
-    _c264 = _c47*k_pad
-    _c265 = 3*_c31
-    _c266 = 5*_c36
-    _c267 = _c3*rhoA_rail
-    _c268 = 5*_c31
-    _c269 = _c58*rhoA_rail
-    _c270 = _c159*_c249
-    _c271 = _c250*k_pad
-    _c272 = _c250*k_subgrade
-    _c273 = _c221*_c99
-    _c274 = _c221*_c46
-    _c275 = 21*_c12
-    _c276 = _c97*k_pad
-    _c277 = _c99*rhoA_rail
-    _c278 = _c46*rhoA_rail
-    _c279 = _c126*rhoA_rail
-    _c280 = 7*_c36
-    _c281 = _c21*rhoA_rail
-    return np.stack([_stack((_c24*(_c1 + _c11 - _c14 - _c16 - _c19 - _c23 + _c5 + _c8), Omega*_c24*(-_c10*_c27 + _c13*_c25 + _c15*_c25 + _c18*_c25 + _c22*_c29 - _c27*_c4 - _c27*_c7) + _c24*(1j*EI_rail*_c26*c_subgrade*rhoI_slab + 1j*EI_slab*_c26*c_subgrade*rhoI_rail - _c32 - _c34 - _c40), Omega*(Omega*_c24*(6*EI_rail*_c12*rhoA_slab*rhoI_slab + 6*EI_slab*_c12*rhoA_slab*rhoI_rail + 6*GA_slab*_c12*rhoI_rail*rhoI_slab - _c13 - _c15 - _c18 - _c2*_c71) + _c24*(_c33*_c76 + _c72 - _c73*_c74 - _c74*_c75 + _c80)) + _c24*(_c41 + _c42 + _c45 + _c48 + _c50 - _c53 - _c55 - _c57 - _c60 - _c62 + _c70), Omega*(Omega*(Omega*_c24*(-_c10*_c88 + 20*_c26*rhoA_slab*rhoI_rail*rhoI_slab - _c4*_c88 - _c7*_c88) + _c24*(-_c33*_c89 + _c91 + _c93 + _c96)) + _c24*(_c25*_c52 + _c25*_c54 + _c25*_c56 + _c25*_c59 + _c25*_c61 - _c27*_c44 - _c27*_c47 - _c27*_c49 + _c87)) + _c24*(1j*GA_rail*_c26*c_subgrade*rhoI_slab + 1j*GA_slab*_c26*c_subgrade*rhoI_rail - _c81 - _c83 - _c86), Omega*(Omega*(Omega*(Omega*_c24*(_c10 - _c12*_c71 + _c4 + _c7) + _c24*(-_c118 + 10*1j*_c12*c_subgrade*rhoI_rail*rhoI_slab - _c73 - _c75)) + _c24*(6*GA_rail*_c12*rhoA_slab*rhoI_slab + 6*GA_slab*_c12*rhoA_slab*rhoI_rail - _c117 + 6*_c12*k_subgrade*rhoI_rail*rhoI_slab - _c52 - _c54 - _c56 - _c59 - _c61)) + _c24*(_c108 + _c109 - _c110*_c74 - _c111*_c74 + _c116)) + _c24*(EI_rail*GA_slab*k_pad + EI_rail*GA_slab*k_subgrade + EI_slab*GA_rail*k_pad + EI_slab*GA_rail*k_subgrade - _c101 - _c103 - _c105 - _c107 - _c98), Omega*(Omega*(Omega*(Omega*(Omega*_c126*_c127 + _c24*(-_c129 - _c130)) + _c24*(-_c125 - _c44*_c88 - _c47*_c88 - _c49*_c88)) + _c24*(_c120*_c31 + _c122 + _c124)) + _c24*(_c102*_c25 + _c106*_c25 + _c119 + _c25*_c97)) - _c31 - _c36, Omega*(Omega*(Omega*(Omega*(Omega*(-Omega*_c126 + _c24*(_c33 + _c38)) + _c24*(_c44 + _c47 + _c49 + _c64)) + _c24*(-_c110 - _c111 - _c132)) + _c24*(-_c102 - _c106 - _c131 - _c97)) + _c30 + _c35) + k_pad + k_subgrade,), Omega, v, axis=-1), _stack((0, -_c24*_c40, Omega*_c24*_c80 + _c24*_c70, Omega*(Omega*_c24*_c96 + _c24*_c87) - _c24*_c86, Omega*(Omega*(-Omega*_c118*_c24 - _c117*_c24) + _c116*_c24) + _c24*(-_c101 - _c105 + _c133 + _c134), Omega*(Omega*(Omega*(-Omega*_c129*_c24 - _c125*_c24) + _c124*_c24) + _c119*_c24) - _c36, Omega*(Omega*(Omega*(Omega*(Omega*_c24*_c38 + _c24*_c64) - _c132*_c24) - _c131*_c24) + _c35) + k_pad,), Omega, v, axis=-1)]), _stack((_c24*(GA_rail*_c1 + GA_rail*_c11 - GA_rail*_c14 - GA_rail*_c16 - GA_rail*_c19 + GA_rail*_c5 + GA_rail*_c8 - _c12*_c139 + _c135*_c2 + _c136*_c2 + _c137*_c2 + _c138*v**8 - _c140*_c20 - _c141*_c20 - _c142*_c20 - _c143*_c20), Omega*_c24*(-_c135*_c27 - _c136*_c27 - _c137*_c27 - 8*_c138*_c150 + _c139*_c25 + _c140*_c29 + _c141*_c29 + _c142*_c29 + _c143*_c29 + _c144*_c25 + _c145*_c25 + _c146*_c25 - _c147*_c27 - _c148*_c27 - _c149*_c27) + _c24*(1j*EI_rail*EI_slab*_c26*c_pad*rhoA_rail + 1j*EI_rail*EI_slab*_c26*c_pad*rhoA_slab + 1j*EI_rail*EI_slab*_c26*c_subgrade*rhoA_rail + 1j*EI_rail*GA_rail*_c26*c_pad*rhoI_slab + 1j*EI_rail*GA_rail*_c26*c_subgrade*rhoI_slab + 1j*EI_rail*GA_slab*_c26*c_pad*rhoI_slab + 1j*EI_slab*GA_rail*_c26*c_pad*rhoI_rail + 1j*EI_slab*GA_rail*_c26*c_subgrade*rhoI_rail + 1j*EI_slab*GA_slab*_c26*c_pad*rhoI_rail - GA_rail*_c32 - GA_rail*_c34 - GA_rail*_c37 - GA_rail*_c39 - _c1*_c36 + 1j*_c150*c_pad*rhoA_rail*rhoI_rail*rhoI_slab + 1j*_c150*c_pad*rhoA_slab*rhoI_rail*rhoI_slab + 1j*_c150*c_subgrade*rhoA_rail*rhoI_rail*rhoI_slab - _c151*_c28 - _c152*_c28 - _c153*_c28 - _c154*_c28 - _c155*_c28 - _c156*_c28 - _c157*_c28), Omega*(Omega*_c24*(6*EI_rail*EI_slab*_c12*rhoA_rail*rhoA_slab + 6*EI_rail*GA_rail*_c12*rhoA_slab*rhoI_slab + 6*EI_rail*GA_slab*_c12*rhoA_rail*rhoI_slab + 6*EI_slab*GA_rail*_c12*rhoA_slab*rhoI_rail + 6*EI_slab*GA_slab*_c12*rhoA_rail*rhoI_rail + 6*GA_rail*GA_slab*_c12*rhoI_rail*rhoI_slab - _c11*_c179 - _c139 - _c144 - _c145 - _c146 - _c179*_c5 - _c179*_c8 + 28*_c20*rhoA_rail*rhoA_slab*rhoI_rail*rhoI_slab - 15*_c45*rhoI_rail) + _c24*(GA_rail*_c72 + GA_rail*_c77 + _c1*_c35 + _c11*_c185 - _c14*_c181 + _c151*_c76 + _c153*_c76 + _c154*_c76 + _c156*_c76 - _c16*_c181 - _c180*_c74 - _c181*_c19 - _c182*_c74 - _c183*_c74 - _c184*_c74 + _c185*_c5 + _c185*_c8 - _c186*_c74 - _c187*_c74 + _c188*_c76 + _c189*_c76 - _c190*_c191 - _c191*_c192 - 7*_c23*_c35)) + _c24*(GA_rail*_c41 + GA_rail*_c50 - GA_rail*_c53 - GA_rail*_c55 - GA_rail*_c60 + GA_rail*_c63 + GA_rail*_c65 - GA_rail*_c67 - GA_rail*_c69 + _c1*k_pad + _c11*k_pad - _c12*_c169 - _c12*_c170 - _c12*_c171 - _c12*_c172 - _c14*k_pad + _c158*_c2 - _c16*k_pad + _c160*_c2 + _c161*_c2 + _c162*_c2 + _c163*_c2 + _c164*_c2 + _c165*_c2 + _c166*_c2 + _c167*_c2 + _c168*_c2 - _c173*_c20 - _c174*_c20 - _c175*_c20 - _c176*_c20 - _c177*_c20 - _c178*_c20 - _c19*k_pad + _c5*k_pad + _c8*k_pad), Omega*(Omega*(Omega*_c24*(20*EI_rail*_c26*rhoA_rail*rhoA_slab*rhoI_slab + 20*EI_slab*_c26*rhoA_rail*rhoA_slab*rhoI_rail + 20*GA_rail*_c26*rhoA_slab*rhoI_rail*rhoI_slab + 20*GA_slab*_c26*rhoA_rail*rhoI_rail*rhoI_slab - _c135*_c88 - _c136*_c88 - _c137*_c88 - _c147*_c88 - _c148*_c88 - _c149*_c88 - _c214*_c28) + _c24*(GA_rail*_c91 + GA_rail*_c93 + GA_rail*_c94 + GA_rail*_c95 + _c13*_c216 + _c15*_c216 - _c152*_c89 - _c155*_c89 - _c157*_c89 + _c18*_c216 - _c188*_c89 - _c189*_c89 + _c215*_c32 + _c215*_c37 - _c217*_c26*_c73 - _c217*_c26*_c75 - _c217*_c26*_c78 - _c217*_c26*_c79 + _c218*_c34 + _c218*_c39 + _c220*_c28)) + _c24*(-_c158*_c27 - _c160*_c27 - _c161*_c27 - _c162*_c27 - _c163*_c27 - _c164*_c27 - _c165*_c27 - _c166*_c27 - _c167*_c27 - _c168*_c27 + _c169*_c25 + _c170*_c25 + _c171*_c25 + _c172*_c25 + _c173*_c29 + _c174*_c29 + _c175*_c29 + _c176*_c29 + _c177*_c29 + _c178*_c29 + _c201*_c25 + _c202*_c25 + _c203*_c25 + _c204*_c25 + _c205*_c25 + _c206*_c25 + _c207*_c25 + _c208*_c25 - _c209*_c27 - _c210*_c27 - _c211*_c27 - _c212*_c27 - _c213*_c27)) + _c24*(1j*EI_rail*GA_slab*_c26*c_pad*rhoA_rail + 1j*EI_rail*GA_slab*_c26*c_pad*rhoA_slab + 1j*EI_rail*GA_slab*_c26*c_subgrade*rhoA_rail + 1j*EI_rail*_c26*c_pad*k_subgrade*rhoI_slab + 1j*EI_rail*_c26*c_subgrade*k_pad*rhoI_slab + 1j*EI_slab*GA_rail*_c26*c_pad*rhoA_rail + 1j*EI_slab*GA_rail*_c26*c_pad*rhoA_slab + 1j*EI_slab*GA_rail*_c26*c_subgrade*rhoA_rail + 1j*EI_slab*_c26*c_pad*k_subgrade*rhoI_rail + 1j*EI_slab*_c26*c_subgrade*k_pad*rhoI_rail + 1j*GA_rail*GA_slab*_c26*c_pad*rhoI_rail + 1j*GA_rail*GA_slab*_c26*c_pad*rhoI_slab + 1j*GA_rail*GA_slab*_c26*c_subgrade*rhoI_rail - GA_rail*_c81 - GA_rail*_c84 - _c193*_c28 - _c194*_c28 - _c195*_c28 - _c196*_c28 - _c197*_c28 - _c198*_c28 - _c199*_c28 - _c200*_c28 - _c31*_c63 - _c36*_c41 - _c36*_c42), Omega*(Omega*(Omega*(Omega*_c24*(_c135 + _c136 + _c137 + 70*_c138*_c2 - _c140*_c247 - _c141*_c247 - _c142*_c247 - _c143*_c247 + _c147 + _c148 + _c149) + _c24*(10*1j*EI_rail*_c12*c_pad*rhoA_rail*rhoI_slab + 10*1j*EI_rail*_c12*c_pad*rhoA_slab*rhoI_slab + 10*1j*EI_rail*_c12*c_subgrade*rhoA_rail*rhoI_slab + 10*1j*EI_slab*_c12*c_pad*rhoA_rail*rhoI_rail + 10*1j*EI_slab*_c12*c_pad*rhoA_slab*rhoI_rail + 10*1j*EI_slab*_c12*c_subgrade*rhoA_rail*rhoI_rail + 10*1j*GA_rail*_c12*c_pad*rhoI_rail*rhoI_slab + 10*1j*GA_rail*_c12*c_subgrade*rhoI_rail*rhoI_slab + 10*1j*GA_slab*_c12*c_pad*rhoI_rail*rhoI_slab - _c13*_c35 - _c15*_c35 - _c18*_c35 - _c180 - _c182 - _c183 - _c184 - _c186 - _c187 - _c190*_c248 - _c192*_c248 - _c219*_c248)) + _c24*(6*EI_rail*GA_slab*_c12*rhoA_rail*rhoA_slab + 6*EI_rail*_c12*c_pad*c_subgrade*rhoI_slab + 6*EI_rail*_c12*k_pad*rhoA_rail*rhoI_slab + 6*EI_rail*_c12*k_pad*rhoA_slab*rhoI_slab + 6*EI_rail*_c12*k_subgrade*rhoA_rail*rhoI_slab + 6*EI_slab*GA_rail*_c12*rhoA_rail*rhoA_slab + 6*EI_slab*_c12*c_pad*c_subgrade*rhoI_rail + 6*EI_slab*_c12*k_pad*rhoA_rail*rhoI_rail + 6*EI_slab*_c12*k_pad*rhoA_slab*rhoI_rail + 6*EI_slab*_c12*k_subgrade*rhoA_rail*rhoI_rail + 6*GA_rail*GA_slab*_c12*rhoA_rail*rhoI_slab + 6*GA_rail*GA_slab*_c12*rhoA_slab*rhoI_rail + 6*GA_rail*_c12*k_pad*rhoI_rail*rhoI_slab + 6*GA_rail*_c12*k_subgrade*rhoI_rail*rhoI_slab + 6*GA_slab*_c12*k_pad*rhoI_rail*rhoI_slab - _c169 - _c170 - _c171 - _c172 - 15*_c175*_c2 - _c179*_c45 - _c179*_c48 - _c179*_c50 - _c179*_c65 - _c201 - _c202 - _c203 - _c204 - _c205 - _c206 - _c207 - _c208 - 15*_c65*rhoA_slab)) + _c24*(GA_rail*_c108 + GA_rail*_c112 - _c181*_c53 - _c181*_c55 - _c181*_c57 - _c181*_c60 - _c181*_c62 + _c185*_c45 + _c185*_c48 + _c185*_c50 + _c193*_c76 + _c195*_c76 + _c196*_c76 + _c198*_c76 - _c240*_c74 - _c241*_c74 - _c242*_c67 - _c242*_c69 - _c243*_c74 - _c244*_c74 - _c245*_c74 - _c246*_c74 + _c30*_c63 + 5*_c30*_c65 + _c35*_c41 + _c35*_c42)) + _c24*(-GA_rail*_c105 - GA_rail*_c107 + GA_rail*_c133 + GA_rail*_c222 + _c0*_c221 - _c12*_c231 - _c12*_c232 - _c12*_c233 - _c12*_c234 - _c12*_c235 - _c12*_c236 - _c12*_c238 - _c12*_c239 + _c2*_c223 + _c2*_c224 + _c2*_c225 + _c2*_c226 + _c2*_c227 + _c2*_c228 + _c2*_c229 + _c2*_c230 + _c42*k_pad + _c45*k_pad + _c48*k_pad - _c53*k_pad - _c57*k_pad - _c62*k_pad), Omega*(Omega*(Omega*(Omega*(Omega*_c24*(_c127*_c140 + _c127*_c141 + _c127*_c142 + _c127*_c143 - _c214*_c26) + _c24*(-GA_rail*_c129 - GA_rail*_c130 - _c10*_c266 + 35*1j*_c26*c_pad*rhoA_rail*rhoI_rail*rhoI_slab + 35*1j*_c26*c_pad*rhoA_slab*rhoI_rail*rhoI_slab + 35*1j*_c26*c_subgrade*rhoA_rail*rhoI_rail*rhoI_slab - _c266*_c267 - _c266*_c269 - _c266*_c4 - _c266*_c7 - _c267*_c268 - _c268*_c269)) + _c24*(20*GA_rail*_c26*rhoA_rail*rhoA_slab*rhoI_slab + 20*GA_slab*_c26*rhoA_rail*rhoA_slab*rhoI_rail - _c158*_c88 - _c160*_c88 - _c161*_c88 - _c162*_c88 - _c163*_c88 - _c164*_c88 - _c165*_c88 - _c166*_c88 - _c167*_c88 - _c168*_c88 - _c209*_c88 - _c210*_c88 - _c211*_c88 - _c212*_c88 - _c213*_c88 + 20*_c26*c_pad*c_subgrade*rhoI_rail*rhoI_slab + 20*_c26*k_pad*rhoA_rail*rhoI_rail*rhoI_slab + 20*_c26*k_pad*rhoA_slab*rhoI_rail*rhoI_slab + 20*_c26*k_subgrade*rhoA_rail*rhoI_rail*rhoI_slab)) + _c24*(GA_rail*_c122 + GA_rail*_c123 - _c110*_c217*_c26 - _c111*_c217*_c26 - _c114*_c217*_c26 - _c115*_c217*_c26 - _c194*_c89 - _c197*_c89 - _c199*_c89 - _c200*_c89 + _c215*_c81 + _c215*_c83 + _c215*_c84 + _c215*_c85 + _c216*_c52 + _c216*_c54 + _c216*_c56 + _c216*_c59 + _c216*_c61 + _c265*_c66 + _c265*_c68)) + _c24*(-_c223*_c27 - _c224*_c27 - _c225*_c27 - _c226*_c27 - _c227*_c27 - _c228*_c27 - _c229*_c27 - _c230*_c27 + _c231*_c25 + _c232*_c25 + _c233*_c25 + _c234*_c25 + _c235*_c25 + _c236*_c25 + _c238*_c25 + _c239*_c25 + _c25*_c258 + _c25*_c259 + _c25*_c260 + _c25*_c261 + _c25*_c262 - _c263*_c27 - _c264*_c27)) + _c24*(-_c133*_c31 - _c134*_c31 - _c222*_c36 - _c237*_c36 + _c251*_c26 + _c252*_c26 + _c253*_c26 + _c254*_c26 + _c255*_c26 + _c256*_c26 + _c257*_c26), Omega*(Omega*(Omega*(Omega*(Omega*(Omega*_c24*(28*_c12*rhoA_rail*rhoA_slab*rhoI_rail*rhoI_slab - _c140 - _c141 - _c142 - _c143) + _c24*(-_c12*_c220 + _c151 + _c152 + _c153 + _c154 + _c155 + _c156 + _c157 + _c188 + _c189 - _c190*_c275 - _c192*_c275)) + _c24*(_c158 + _c160 + _c161 + _c162 + _c163 + _c164 + _c165 + _c166 + _c167 + _c168 - _c173*_c247 - _c174*_c247 - _c175*_c247 - _c176*_c247 - _c177*_c247 - _c178*_c247 + _c209 + _c210 + _c211 + _c212 + _c213)) + _c24*(10*1j*GA_rail*_c12*c_pad*rhoA_rail*rhoI_slab + 10*1j*GA_rail*_c12*c_pad*rhoA_slab*rhoI_slab + 10*1j*GA_rail*_c12*c_subgrade*rhoA_rail*rhoI_slab + 10*1j*GA_slab*_c12*c_pad*rhoA_rail*rhoI_rail + 10*1j*GA_slab*_c12*c_pad*rhoA_slab*rhoI_rail + 10*1j*GA_slab*_c12*c_subgrade*rhoA_rail*rhoI_rail + 10*1j*_c12*c_pad*k_subgrade*rhoI_rail*rhoI_slab + 10*1j*_c12*c_subgrade*k_pad*rhoI_rail*rhoI_slab - _c240 - _c241 - _c243 - _c244 - _c245 - _c246 - _c30*_c66 - _c30*_c68 - _c35*_c52 - _c35*_c54 - _c35*_c56 - _c35*_c59 - _c35*_c61)) + _c24*(6*GA_rail*GA_slab*_c12*rhoA_rail*rhoA_slab + 6*GA_rail*_c12*c_pad*c_subgrade*rhoI_slab + 6*GA_rail*_c12*k_pad*rhoA_rail*rhoI_slab + 6*GA_rail*_c12*k_pad*rhoA_slab*rhoI_slab + 6*GA_rail*_c12*k_subgrade*rhoA_rail*rhoI_slab + 6*GA_slab*_c12*c_pad*c_subgrade*rhoI_rail + 6*GA_slab*_c12*k_pad*rhoA_rail*rhoI_rail + 6*GA_slab*_c12*k_pad*rhoA_slab*rhoI_rail + 6*GA_slab*_c12*k_subgrade*rhoA_rail*rhoI_rail + 6*_c12*k_pad*k_subgrade*rhoI_rail*rhoI_slab - _c231 - _c232 - _c233 - _c234 - _c235 - _c236 - _c238 - _c239 - _c258 - _c259 - _c260 - _c261 - _c262)) + _c24*(1j*EI_rail*GA_slab*c_pad*k_subgrade + 1j*EI_rail*GA_slab*c_subgrade*k_pad + 1j*EI_slab*GA_rail*c_pad*k_subgrade + 1j*EI_slab*GA_rail*c_subgrade*k_pad - _c101*_c242 - _c103*_c181 - _c105*_c242 - _c107*_c181 - _c181*_c98 - _c251*_c74 - _c253*_c74)) + _c24*(EI_rail*GA_slab*k_pad*k_subgrade + EI_slab*GA_rail*k_pad*k_subgrade - _c12*_c270 - _c12*_c271 - _c12*_c272 - _c12*_c273 - _c12*_c274 - _c98*k_pad), Omega*(Omega*(Omega*(Omega*(Omega*(Omega*(-8*Omega*_c279*v + _c24*(_c22*_c280 + _c280*_c281 + 7*_c281*_c31)) + _c24*(_c127*_c173 + _c127*_c174 + _c127*_c175 + _c127*_c176 + _c127*_c177 + _c127*_c178)) + _c24*(-_c266*_c277 - _c266*_c278 - _c266*_c44 - _c266*_c47 - _c266*_c49 - _c268*_c277 - _c268*_c278 - _c268*_c64)) + _c24*(-_c223*_c88 - _c224*_c88 - _c225*_c88 - _c226*_c88 - _c227*_c88 - _c228*_c88 - _c229*_c88 - _c230*_c88 - _c263*_c88 - _c264*_c88)) + _c24*(_c100*_c265 + _c102*_c216 + _c104*_c265 + _c106*_c216 + _c216*_c250 + _c216*_c97 + _c250*_c265)) + _c24*(_c25*_c270 + _c25*_c271 + _c25*_c272 + _c25*_c273 + _c25*_c274 + _c25*_c276)) - _c31*k_pad - _c36*k_subgrade, Omega*(Omega*(Omega*(Omega*(Omega*(Omega*(Omega*(Omega*_c279 + _c24*(-_c190 - _c192 - _c219)) + _c24*(-_c173 - _c174 - _c175 - _c176 - _c177 - _c178)) + _c24*(_c193 + _c194 + _c195 + _c196 + _c197 + _c198 + _c199 + _c200)) + _c24*(_c223 + _c224 + _c225 + _c226 + _c227 + _c228 + _c229 + _c230 + _c263 + _c264)) + _c24*(-_c251 - _c252 - _c253 - _c254 - _c255 - _c256 - _c257)) + _c24*(-_c270 - _c271 - _c272 - _c273 - _c274 - _c276)) + _c30*k_pad + _c35*k_subgrade) + _c221,), Omega, v, axis=-1)
+    _t0 = k**4
+    _t1 = omega**2
+    _t2 = _t1*rhoA_rail
+    _t3 = k**2
+    _t4 = _t1*_t3
+    _t5 = 1/GA_rail
+    _t6 = EI_rail*_t3*_t5
+    _t7 = omega**4
+    _t8 = _t5*rhoI_rail
+    _t9 = _t1*_t8
+    _t10 = 1j*omega**3
+    _t11 = _t10*c_pad
+    _t12 = 1j*omega
+    _t13 = _t12*c_pad
+    _t14 = _t13 + k_pad
+    _t15 = _t1*rhoA_slab
+    _t16 = 1/GA_slab
+    _t17 = EI_slab*_t16*_t3
+    _t18 = _t16*rhoI_slab
+    _t19 = _t1*_t18
+    _t20 = _t12*c_subgrade
+    _t21 = _t20 + k_subgrade
+    return (_stack((EI_rail*_t0 - _t11*_t8 + _t13*_t6 + _t14 - _t2*_t6 - _t2 - _t4*rhoI_rail + _t6*k_pad + _t7*_t8*rhoA_rail - _t9*k_pad, EI_slab*_t0 - _t10*_t18*c_subgrade - _t11*_t18 + _t13*_t17 + _t14 - _t15*_t17 - _t15 + _t17*_t20 + _t17*k_pad + _t17*k_subgrade + _t18*_t7*rhoA_slab - _t19*k_pad - _t19*k_subgrade + _t21 - _t4*rhoI_slab,), k, omega), _stack((_t6 - _t9 + 1, _t17 - _t19 + 1,), k, omega), _stack((_t14, _t21,), k, omega))
+
+
+def moving_stack(Omega, v, params):
+    """Coefficients in ``k`` of ``(K'_jj, d_j, z_j)`` in the moving frame ``omega = Omega - v k``.
+
+    Returns three lists (layers, layers, supports) of arrays of shape ``(..., degree + 1)``,
+    highest power of ``k`` first (``numpy.polyval`` order).
+    """
+    EI_rail = params["EI_rail"]
+    GA_rail = params["GA_rail"]
+    rhoA_rail = params["rhoA_rail"]
+    rhoI_rail = params["rhoI_rail"]
+    k_pad = params["k_pad"]
+    c_pad = params["c_pad"]
+    EI_slab = params["EI_slab"]
+    GA_slab = params["GA_slab"]
+    rhoA_slab = params["rhoA_slab"]
+    rhoI_slab = params["rhoI_slab"]
+    k_subgrade = params["k_subgrade"]
+    c_subgrade = params["c_subgrade"]
+    _c0 = 1/GA_rail
+    _c1 = v**4
+    _c2 = rhoA_rail*rhoI_rail
+    _c3 = v**2
+    _c4 = EI_rail*rhoA_rail
+    _c5 = GA_rail*rhoI_rail
+    _c6 = 1j*c_pad
+    _c7 = EI_rail*_c6
+    _c8 = v**3
+    _c9 = 2*v
+    _c10 = 4*_c8
+    _c11 = GA_rail*rhoA_rail
+    _c12 = k_pad*rhoI_rail
+    _c13 = _c3*rhoI_rail
+    _c14 = 3*_c6
+    _c15 = _c6*v
+    _c16 = -_c15
+    _c17 = _c0*rhoI_rail
+    _c18 = _c17*rhoA_rail
+    _c19 = 4*v
+    _c20 = 1/GA_slab
+    _c21 = rhoA_slab*rhoI_slab
+    _c22 = EI_slab*rhoA_slab
+    _c23 = GA_slab*rhoI_slab
+    _c24 = 1j*c_subgrade
+    _c25 = EI_slab*_c24
+    _c26 = GA_slab*rhoA_slab
+    _c27 = k_pad*rhoI_slab
+    _c28 = k_subgrade*rhoI_slab
+    _c29 = _c3*rhoI_slab
+    _c30 = _c20*rhoI_slab
+    _c31 = _c30*rhoA_slab
+    _c32 = 3*rhoI_slab
+    _c33 = _c24*v
+    return ([_stack((_c0*(EI_rail*GA_rail + _c1*_c2 - _c3*_c4 - _c3*_c5), Omega*_c0*(-_c10*_c2 + _c4*_c9 + _c5*_c9) + _c0*(-_c7*v + 1j*_c8*c_pad*rhoI_rail), Omega*(Omega*_c0*(6*_c3*rhoA_rail*rhoI_rail - _c4 - _c5) + _c0*(-_c13*_c14 + _c7)) + _c0*(EI_rail*k_pad - _c11*_c3 - _c12*_c3), Omega*(Omega*(-Omega*_c18*_c19 + 3*_c15*_c17) + _c0*(_c11*_c9 + _c12*_c9)) + _c16, Omega*(Omega*(Omega*(Omega*_c18 - _c17*_c6) + _c0*(-_c11 - _c12)) + _c6) + k_pad,), Omega, v, axis=-1), _stack((_c20*(EI_slab*GA_slab + _c1*_c21 - _c22*_c3 - _c23*_c3), Omega*_c20*(-_c10*_c21 + _c22*_c9 + _c23*_c9) + _c20*(-EI_slab*_c15 - _c25*v + 1j*_c8*c_pad*rhoI_slab + 1j*_c8*c_subgrade*rhoI_slab), Omega*(Omega*_c20*(-_c22 - _c23 + 6*_c3*rhoA_slab*rhoI_slab) + _c20*(EI_slab*_c6 - _c14*_c29 - 3*_c24*_c29 + _c25)) + _c20*(EI_slab*k_pad + EI_slab*k_subgrade - _c26*_c3 - _c27*_c3 - _c28*_c3), Omega*(Omega*(-Omega*_c19*_c31 + _c20*(_c15*_c32 + _c32*_c33)) + _c20*(_c26*_c9 + _c27*_c9 + _c28*_c9)) - _c15 - _c33, Omega*(Omega*(Omega*(Omega*_c31 + _c20*(-_c24*rhoI_slab - _c6*rhoI_slab)) + _c20*(-_c26 - _c27 - _c28)) + _c24 + _c6) + k_pad + k_subgrade,), Omega, v, axis=-1)], [_stack((_c0*(EI_rail - _c13), Omega*_c17*_c9, -Omega**2*_c17 + 1,), Omega, v, axis=-1), _stack((_c20*(EI_slab - _c29), Omega*_c30*_c9, -Omega**2*_c30 + 1,), Omega, v, axis=-1)], [_stack((_c16, Omega*_c6 + k_pad,), Omega, v, axis=-1)])
