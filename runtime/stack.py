@@ -311,9 +311,6 @@ class MovingStack:
                 guess = _roots.interpolated_guesses(known_ok, roots[known_ok], B)[new]
                 polish(new, guess)
                 known = np.union1d(known, new)
-        if step == 1 and known.size < B:
-            rest = np.setdiff1d(np.arange(B), known)
-            polish(rest, companion(rest))
         if not np.all(ok):
             bad = np.nonzero(~ok)[0]
             polish(bad, companion(bad))
