@@ -40,11 +40,7 @@ import numpy as np
 
 from fourtrack.runtime import receptance as rec
 from fourtrack.runtime import stack
-from fourtrack.runtime.interaction import delays, times_blocks, vehicle_forces
-from fourtrack.runtime.irregularity import CosineDip
-from fourtrack.runtime.simulation import Grid, irregularity_spectrum
 from fourtrack.runtime.track import Track
-from fourtrack.runtime.train import Train, Vehicle
 
 V = 80.0
 N_FREQ = 4096
@@ -200,51 +196,90 @@ def bench_receptance(quick: bool) -> None:
 
 # -- row 2: trains ----------------------------------------------------------------------------
 
-def train_of(m: int) -> Train:
-    if m == 2:
-        return Train((Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper"),))
-    cars = m // 4
-    return Train(tuple(Vehicle.from_catalog("car_10dof", "car_10dof_paper_table3", 26.4 * i)
-                       for i in range(cars)))
+TRAIN_RUN = """
+import json, resource, sys, time
+import numpy as np
+from fourtrack.runtime.irregularity import CosineDip
+from fourtrack.runtime.simulation import choose_grid, passage_memory, simulate
+from fourtrack.runtime.track import Track
+from fourtrack.runtime.train import Train, Vehicle
+cars, spacing, tol, point, method = (int(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3]),
+                                     sys.argv[4] == "1", sys.argv[5])
+over = {} if spacing == 26.4 else {"L": 5.0, "a": 0.9}   # a 4-axle wagon: pivots 10 m, 1.8 m
+track = Track.from_catalog("slab_track", "slab_track_paper")
+train = Train(tuple(Vehicle.from_catalog("car_10dof", "car_10dof_paper_table3", spacing * i,
+                                         overrides=over) for i in range(cars)))
+dip = CosineDip(1.0, 2.0, 1e-3)
+points = [1.0] if point else []
+grid = choose_grid(train, 80.0, dip, tol)
+estimate = passage_memory(track, train, grid, len(points))
+t = time.perf_counter()
+if method == "dense":
+    import fourtrack.runtime.interaction as I
+    solve = I.contact_response
+    I.contact_response = lambda *a, **k: solve(*a, **k, method="dense")
+    import fourtrack.runtime.simulation as S
+    S.contact_response = I.contact_response
+try:
+    sim = simulate(track, train, 80.0, dip, tol=tol, points=points)
+    status = "ok"
+except ValueError as exc:
+    status = str(exc)[:160]
+elapsed = time.perf_counter() - t
+try:   # the high-water mark of this process image (ru_maxrss may be the parent's after fork)
+    peak = [int(l.split()[1]) * 1024 for l in open("/proc/self/status")
+            if l.startswith("VmHWM")][0]
+except OSError:
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+print(json.dumps({"time": elapsed, "peak": peak, "estimate": estimate, "n": grid.n,
+                  "status": status}))
+"""
 
 
-def pipeline(track: Track, train: Train, grid: Grid, dw: np.ndarray) -> dict[str, float]:
-    """The contact solve of eq. 42 in its four stages, each timed."""
-    Om = grid.Omega
-    t = {}
-    t0 = time.perf_counter()
-    poles = track.poles(Om, V)
-    t["roots"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    positions = train.wheel_positions
-    A = poles.matrix(positions)
-    t["A_ij"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    blocks = train.wheel_impedance_blocks(Om)
-    exc = delays(Om, positions, V) * dw[:, None]
-    system = times_blocks(A, blocks)
-    system += np.eye(positions.size)
-    wheel = np.linalg.solve(system, exc[..., None])[..., 0]
-    force = vehicle_forces(blocks, wheel)
-    t["solve"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    grid.to_time(force)
-    grid.to_time(wheel)
-    t["inverse FFT"] = time.perf_counter() - t0
-    t["total"] = sum(t.values())
-    return t
+def train_run(cars: int, tol: float, point: bool = False, method: str = "sweep",
+              spacing: float = 26.4) -> dict:
+    """One passage in a fresh process (so that its peak memory is its own)."""
+    out = subprocess.run([sys.executable, "-c", TRAIN_RUN, str(cars), str(spacing), str(tol),
+                          "1" if point else "0", method], capture_output=True, text=True,
+                         check=True)
+    return json.loads(out.stdout)
 
 
 def bench_trains(quick: bool) -> None:
-    track = Track.from_catalog("slab_track", "slab_track_paper")
-    grid = Grid(t0=-0.5, dt=1 / 4000.0, n=2 * (N_FREQ - 1))   # 4096 frequencies 0-2 kHz
-    dw = irregularity_spectrum(CosineDip(-1.0, 2.0, 1e-3), grid.Omega, V)
-    for m in (2, 8, 32):
-        train = train_of(m)
-        runs = [pipeline(track, train, grid, dw) for _ in range(3 if quick else 7)]
-        for stage in ("roots", "A_ij", "solve", "inverse FFT", "total"):
-            row(f"fourtrack-train-m{m}-{stage.replace(' ', '_')}",
-                [r[stage] for r in runs], N_FREQ)
+    """Whole trains of the catalog car (Table 3 bogies, cars 26.4 m apart) at 80 m/s over a
+    2 m, 1 mm dip on slab_track, ``simulate`` at its defaults, end to end, each in a new
+    process: wall time, peak memory and the memory plan's estimate.  Beside them the dense
+    m x m solve (the previous method) on the same grids, and a freight train."""
+    sizes = (1, 2, 8) if quick else (1, 2, 8, 32)
+    per_wheel = {}
+    for cars in sizes:
+        for point in (False, True):
+            r = train_run(cars, 1e-4, point)
+            name = f"fourtrack-train-{4 * cars}-wheelsets" + ("-with-fixed-point" if point else "")
+            row(name, [r["time"]], r["n"] // 2 + 1,
+                note=f"peak {r['peak'] / 2**30:.2f} GiB, estimate {r['estimate'] / 2**30:.2f} "
+                     f"GiB, {r['status']}")
+            if not point:
+                per_wheel[4 * cars] = r["time"]
+    m = sorted(per_wheel)
+    if len(m) > 2:
+        slope = np.polyfit(np.log(m[1:]), np.log([per_wheel[k] for k in m[1:]]), 1)[0]
+        ROWS.append({"name": "fourtrack-train-growth-exponent", "median_s": float(slope),
+                     "min_s": float(slope), "max_s": float(slope), "max_rel_err": None,
+                     "n_frequencies": None,
+                     "note": f"d log(time) / d log(wheelsets) over {m[1:]} wheelsets"})
+    for cars in (1, 2, 8):
+        r = train_run(cars, 1e-4, method="dense")
+        row(f"baseline-train-{4 * cars}-wheelsets-dense-solve", [r["time"]], r["n"] // 2 + 1,
+            note=f"peak {r['peak'] / 2**30:.2f} GiB")
+    r = train_run(2, 1e-6)
+    row("fourtrack-train-8-wheelsets-tol-1e-6", [r["time"]], r["n"] // 2 + 1,
+        note=f"peak {r['peak'] / 2**30:.2f} GiB")
+    if not quick:
+        r = train_run(100, 1e-4, spacing=15.0)
+        row("fourtrack-train-400-wheelsets-freight", [r["time"]], r["n"] // 2 + 1,
+            note=f"100 wagons 15 m apart; peak {r['peak'] / 2**30:.2f} GiB, estimate "
+                 f"{r['estimate'] / 2**30:.2f} GiB, {r['status']}")
 
 
 # -- rows 3-5 ---------------------------------------------------------------------------------

@@ -34,8 +34,10 @@ masses, inertias, stiffnesses and damping coefficients are parameter names.  Pur
 from __future__ import annotations
 
 import ast
+import builtins
 import hashlib
 import json
+import keyword
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -72,9 +74,19 @@ def expression_names(text: str) -> list[str]:
     return sorted({n.id for n in ast.walk(ast.parse(text, mode="eval")) if isinstance(n, ast.Name)})
 
 
+#: Names the generated code uses itself (arguments, locals, the numpy module), besides
+#: Python's keywords and built-ins: a parameter may not take them.
+RESERVED = {"ground", "np", "Omega", "params", "g", "out", "x", "t"}
+
+
 def check_parameter(name: Any, where: str) -> str:
     if not isinstance(name, str) or not name.isidentifier() or name == "ground":
         raise DeclarationError(f"{where}: parameter name {name!r} is not an identifier")
+    if keyword.iskeyword(name) or keyword.issoftkeyword(name) or name in RESERVED \
+            or name in dir(builtins) or name.startswith("_"):
+        raise DeclarationError(
+            f"{where}: parameter name {name!r} is reserved (a Python keyword or built-in, or "
+            f"a name of the generated code: {', '.join(sorted(RESERVED))}); choose another")
     return name
 
 

@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -19,17 +21,21 @@ class InputError(ValueError):
 
 def _input_errors() -> tuple[type[BaseException], ...]:
     """Every exception that means bad input (exit 2), without importing sympy for it."""
+    from fourtrack.runtime.checks import InputTypeError, InputValueError
     from fourtrack.runtime.interaction import InteractionError
     from fourtrack.runtime.irregularity import IrregularityError
     from fourtrack.runtime.models import ModelError
     from fourtrack.runtime.parameters import ParameterError
+    from fourtrack.runtime.receptance import TrackIntegralError
+    from fourtrack.runtime.resources import ResourceError
     from fourtrack.runtime.simulation import WindowError
     from fourtrack.runtime.spectra import SpectrumError
     from fourtrack.runtime.train import TrainError
     from fourtrack.runtime.wheel_irregularity import WheelIrregularityError
 
-    errors = [InputError, InteractionError, IrregularityError, ModelError, ParameterError,
-              WindowError, TrainError, SpectrumError, WheelIrregularityError]
+    errors = [InputError, InputTypeError, InputValueError, InteractionError, IrregularityError,
+              ModelError, ParameterError, ResourceError, TrackIntegralError, WindowError,
+              TrainError, SpectrumError, WheelIrregularityError]
     if "fourtrack.scenario" in sys.modules:
         errors.append(sys.modules["fourtrack.scenario"].ScenarioError)
     if "fourtrack.derive.declarations" in sys.modules:
@@ -38,12 +44,18 @@ def _input_errors() -> tuple[type[BaseException], ...]:
 
 
 def _numbers(text: str, what: str) -> list[float]:
+    items = text.split(",")
     try:
-        values = [float(x) for x in text.split(",") if x.strip()]
+        if any(not x.strip() for x in items):
+            raise ValueError
+        values = [float(x) for x in items]
     except ValueError:
-        raise InputError(f"{what} = {text!r}: expected comma-separated numbers") from None
-    if not values or not all(math.isfinite(x) for x in values):
+        raise InputError(f"{what} = {text!r}: expected comma-separated numbers (no empty "
+                         "items)") from None
+    if not all(math.isfinite(x) for x in values):
         raise InputError(f"{what} = {text!r}: expected finite comma-separated numbers")
+    if len(set(values)) != len(values):
+        raise InputError(f"{what} = {text!r}: a value is repeated")
     return values
 
 
@@ -52,11 +64,46 @@ def _overrides(items: list[str]) -> dict[str, float]:
     for item in items or []:
         name, sep, value = item.partition("=")
         try:
-            out[name.strip()] = float(value)
+            number = float(value)
         except ValueError:
             sep = ""
         if not sep or not name.strip():
             raise InputError(f"--override {item!r}: expected NAME=VALUE with VALUE a number (SI)")
+        if name.strip() in out:
+            raise InputError(f"--override {name.strip()} is given twice")
+        out[name.strip()] = number
+    return out
+
+
+MANIFEST = "fourtrack-manifest.json"
+
+
+def _output_folder(text: str | None, force: bool) -> Path | None:
+    """Check ``--out`` before anything is computed: a folder that can be created or written,
+    empty, or (with ``--force``) an earlier fourtrack output (it has our manifest)."""
+    if text is None:
+        return None
+    out = Path(text)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {text}: exists and is not a folder")
+    parent = out if out.exists() else out.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise InputError(f"--out {text}: {parent} is a file, not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(f"--out {text}: {parent} is not writable")
+    if out.exists():
+        entries = sorted(p.name for p in out.iterdir())
+        if entries and not force:
+            raise InputError(
+                f"--out {text}: the folder is not empty ({len(entries)} entries, e.g. "
+                f"{entries[0]!r}); choose a new folder, or pass --force to replace an earlier "
+                "fourtrack output")
+        if entries and not (out / MANIFEST).is_file():
+            raise InputError(
+                f"--out {text}: --force replaces only an earlier fourtrack output (with "
+                f"{MANIFEST}); this folder has none")
     return out
 
 
@@ -66,10 +113,20 @@ def _progress(total: int, label: str):
     return Progress(total, label)
 
 
+def _check_frequency_count(n: int, n_speeds: int) -> None:
+    """The memory plan of a receptance sweep: poles, residues and outputs per frequency."""
+    from fourtrack.runtime import resources
+
+    resources.check(f"--frequency-range with N = {n:g}",
+                    n_speeds * resources.frequency_bytes(n, 16, 4, per_frequency=4),
+                    {"frequencies": f"{n:g} at {n_speeds} speed(s)"},
+                    "Use fewer frequencies (N) or split the range.")
+
+
 def _paper(args: argparse.Namespace) -> int:
     from fourtrack import paper
 
-    out = Path(args.out)
+    out = _output_folder(args.out, args.force)
     with _progress(3, "paper") as bar:
         summary = paper.run(out, bar.step)
     print(summary)
@@ -80,6 +137,7 @@ def _paper(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace) -> int:
     from fourtrack import results, scenario
 
+    out = _output_folder(args.out, args.force)
     sc = scenario.load_scenario(args.scenario)
     if sc.passage:
         results.common_time(sc)  # refuses an insufficient window before any solve
@@ -88,7 +146,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.out:
         from fourtrack import plots
 
-        with results.staged_output(Path(args.out)) as stage:
+        with results.staged_output(out, f"fourtrack run {args.scenario}") as stage:
             (stage / "scenario.toml").write_text(sc.text)
             results.write_netcdf(ds, stage / "results.nc")
             results.write_csv(ds, stage)
@@ -133,7 +191,14 @@ def _run(args: argparse.Namespace) -> int:
 def _receptance(args: argparse.Namespace) -> int:
     from fourtrack.runtime.track import Track
 
+    out = _output_folder(args.out, args.force)
     speeds = _numbers(args.speeds, "--speeds")
+    if any(v < 0 for v in speeds):
+        raise InputError(f"--speeds {args.speeds}: speeds are magnitudes, >= 0 m/s (the load "
+                         "moves towards +x)")
+    if args.log and args.frequencies is not None:
+        raise InputError("receptance: --log spaces --frequency-range; it does not apply to "
+                         "--frequencies")
     if (args.frequencies is None) == (args.frequency_range is None):
         raise InputError("receptance: give exactly one of --frequencies F1,F2,... or "
                          "--frequency-range FMIN FMAX N (Hz)")
@@ -146,6 +211,7 @@ def _receptance(args: argparse.Namespace) -> int:
                              "and an integer N >= 2")
         if args.log and f0 <= 0:
             raise InputError(f"--frequency-range FMIN = {f0:g} Hz: --log needs FMIN > 0")
+        _check_frequency_count(int(n), len(speeds))
         f = (np.geomspace if args.log else np.linspace)(f0, f1, int(n))
     if np.any(f < 0):
         raise InputError(f"--frequencies {f[f < 0].tolist()} Hz: frequencies must be >= 0")
@@ -157,7 +223,7 @@ def _receptance(args: argparse.Namespace) -> int:
     if args.out:
         from fourtrack import plots
 
-        with results.staged_output(Path(args.out)) as stage:
+        with results.staged_output(out, f"fourtrack receptance {args.track}") as stage:
             results.write_netcdf(ds, stage / "receptance.nc")
             results.write_csv(ds, stage)
             plots.receptance_figure(ds, stage / "receptance.png")
@@ -178,6 +244,9 @@ def _generate(args: argparse.Namespace) -> int:
         if args.check:
             raise InputError("generate: --check applies to the catalog, not to a user declaration")
         out = Path(args.out) if args.out else Path.cwd()
+        if out.exists() and not out.is_dir():
+            raise InputError(f"--out {out}: exists and is not a folder")
+        _output_folder(str(out / "_"), force=False)   # the folder can be created or written
         target = generate.generate_user(Path(args.declaration), out)
         print(f"wrote {target}")
         return 0
@@ -228,6 +297,8 @@ def _list(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="fourtrack", description=__doc__.splitlines()[0])
+    parser.add_argument("--debug", action="store_true",
+                        help="show the Python traceback of an internal error")
     sub = parser.add_subparsers(dest="command", required=True)
 
     g = sub.add_parser("generate", help="regenerate generated/ (or a user declaration)")
@@ -238,6 +309,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("paper", help="reproduce the paper's Figs. 5-7: PNG, data, summary")
     p.add_argument("--out", default="paper-figures", help="output folder (default: %(default)s)")
+    p.add_argument("--force", action="store_true", help="replace an earlier output in --out")
     p.set_defaults(func=_paper)
 
     r = sub.add_parser("run", help="run a scenario file: figures and data")
@@ -247,6 +319,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--format", choices=("table", "json"), default="table",
                    help="stdout: a summary table, or the whole result as JSON")
     r.add_argument("--no-plots", action="store_true", help="write data only")
+    r.add_argument("--force", action="store_true", help="replace an earlier output in --out")
     r.set_defaults(func=_run)
 
     c = sub.add_parser("receptance", help="moving-contact rail receptance alpha/2pi (m/N)")
@@ -261,6 +334,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--log", action="store_true", help="log-spaced --frequency-range")
     c.add_argument("--format", choices=("table", "json"), default="table")
     c.add_argument("--out", help="folder for netCDF, CSV and PNG")
+    c.add_argument("--force", action="store_true", help="replace an earlier output in --out")
     c.set_defaults(func=_receptance)
 
     lst = sub.add_parser("list", help="catalog tracks, vehicles and parameter sets")
@@ -269,15 +343,42 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """Warnings in words on stderr, once each, without Python's source line."""
+    text = str(message)
+    if text not in _WARNED:
+        _WARNED.add(text)
+        print(f"fourtrack: warning: {text}", file=sys.stderr)
+
+
+_WARNED: set[str] = set()
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    previous = warnings.showwarning
+    warnings.showwarning = _show_warning
     try:
         return args.func(args)
+    except BrokenPipeError:
+        # the reader went away (`fourtrack list | head`): stop quietly
+        sys.stdout = open(os.devnull, "w")   # noqa: SIM115 - python flushes stdout at exit
+        return 0
+    except KeyboardInterrupt:
+        print("fourtrack: interrupted", file=sys.stderr)
+        return 130
     except Exception as exc:
         if isinstance(exc, _input_errors()):
             print(f"fourtrack: error: {exc}", file=sys.stderr)
             return 2
-        raise
+        if args.debug:
+            raise
+        first = str(exc).splitlines()[0] if str(exc) else ""
+        print(f"fourtrack: internal error: {type(exc).__name__}: {first} (this is a bug; rerun "
+              "with --debug for the traceback)", file=sys.stderr)
+        return 1
+    finally:
+        warnings.showwarning = previous
 
 
 if __name__ == "__main__":

@@ -54,7 +54,6 @@ depth = 1.0e-3
 points = [0.0]
 snapshot_times = [0.0]
 snapshot_x = [-20.0, 20.0, 161]
-tolerance = 1.0e-5
 """
 
 TITLES = {6: "quarter car (Table 2) over a 20 m cosine dip",

@@ -14,14 +14,17 @@ Dataset of :func:`run` (dimensions in brackets):
 - ``vehicle_displacement [speed, time, dof]`` m or rad (``dof_unit``);
 - ``static_load [wheel]`` N, ``wheel_position [wheel]`` m (``l_i``), ``rail_dead_load
   [speed, wheel]`` m, ``contact_residual [speed]`` m (``max |w - w_rail - dw|``);
+- ``min_total_contact_force [speed, wheel]`` N (static + dynamic; below zero the wheel would
+  lift off, which the model does not allow for: a warning says so) and
+  ``contact_loss_duration [speed, wheel]`` s;
 - ``point_displacement``, ``point_dead_load [speed, time, point]`` m at fixed ``x``;
   NaN where the train is farther than ``point_margin`` from the point (not computed);
 - ``snapshot``, ``snapshot_dead_load [speed, snapshot_time, layer, x]`` m;
 - ``receptance_real``, ``receptance_imag [speed, frequency]`` m/N when requested.
 
 The time histories are approximations: a discrete inverse transform on a window and grid
-chosen so that the result converges to ``tolerance`` of its peak (harmonic irregularities:
-exact steady state).  The receptance is exact to about 1e-12 (residues).
+chosen for ``tolerance`` (the accuracy this buys is stated in ``runtime/simulation.py``;
+harmonic irregularities: exact steady state).  The receptance is exact to about 1e-12 (residues).
 """
 
 from __future__ import annotations
@@ -39,9 +42,16 @@ import numpy as np
 import xarray as xr
 
 import fourtrack
+from fourtrack.runtime import resources
 from fourtrack.runtime.irregularity import Harmonic
 from fourtrack.runtime.random_response import stationary_response
-from fourtrack.runtime.simulation import Simulation, choose_grid, simulate, steady_state
+from fourtrack.runtime.simulation import (
+    Simulation,
+    check_passage,
+    choose_grid,
+    simulate,
+    steady_state,
+)
 from fourtrack.runtime.track import Track
 
 from .scenario import Scenario
@@ -70,12 +80,35 @@ def common_time(scenario: Scenario) -> dict:
         hi = max((pts.max() + train.wheel_positions[-1] + o.point_margin) / v
                  for v in scenario.speeds)
         dt = min(irr.wavelength / v for v in scenario.speeds) / 32
+        n_t = (hi - lo) / dt
+        n_values = (len(scenario.speeds) * n_t
+                    * (train.n_wheels * (3 + len(scenario.track.layers)) + len(o.points)
+                       + sum(len(veh.module.DOFS) for veh in train.vehicles)))
+        resources.check(
+            f"{scenario.source}: the steady state", resources.BASELINE + 8.0 * n_values,
+            {"time samples": f"{n_t:.4g} per speed (32 per period of the shortest, "
+                             f"{min(irr.wavelength / v for v in scenario.speeds):.3g} s, "
+                             f"from {lo:.4g} to {hi:.4g} s, set by the fixed points)"},
+            "Use fewer or nearer fixed points.")
         return {"time": np.arange(np.floor(lo / dt), np.ceil(hi / dt) + 1) * dt}
     lo, hi = output_window(scenario)
     # the finest frequency resolution any speed needs (exponential window over [lo, hi])
     grids = [choose_grid(train, v, irr, o.tolerance, o.f_max, hi - lo, lo)
              for v in scenario.speeds]
     f_top = max(g.n / (2 * g.duration) for g in grids)
+    if o.time_range is not None:
+        source = f"(time_range = [{lo:g}, {hi:g}] s)"
+    elif o.points and (max(o.points) > irr.extent[1] or min(o.points) < irr.extent[0]):
+        source = (f"(from {lo:.4g} to {hi:.4g} s, to cover the fixed points at x = "
+                  f"{min(o.points):g} .. {max(o.points):g} m)")
+    else:
+        source = f"(from {lo:.4g} to {hi:.4g} s: the passage over the irregularity)"
+    n_snap = len(o.snapshot_times) * len(o.snapshot_x)
+    for v, grid in zip(scenario.speeds, grids, strict=True):
+        # the grid simulate() will use at this speed: the common f_max over the window
+        grid = choose_grid(train, v, irr, o.tolerance, f_top, hi - lo, lo)
+        check_passage(scenario.track, train, grid, o.tolerance, len(o.points), n_snap, source,
+                      f"{scenario.source}: the passage at v = {v:g} m/s")
     return {"t_start": lo, "duration": hi - lo, "f_max": f_top}
 
 
@@ -184,6 +217,13 @@ def passage_dataset(scenario: Scenario, sims: Sequence[Simulation]) -> xr.Datase
             "vehicle DOFs: heave positive downward; pitch moves a point ahead of the centre down"),
         "rail_dead_load": var(("speed", W), stack("rail_dead_load"), "m",
                               "rail under each wheel from the moving dead load"),
+        "min_total_contact_force": var(
+            ("speed", W), np.stack([s.contact_loss()[0] for s in sims]), "N",
+            "smallest static + dynamic contact force; below zero the wheel would lift off "
+            "(the model assumes permanent contact)"),
+        "contact_loss_duration": var(
+            ("speed", W), np.stack([s.contact_loss()[1] for s in sims]), "s",
+            "time with a total contact force below zero (0: contact kept)"),
         "contact_residual": var("speed", np.array([s.contact_residual for s in sims]), "m",
                                 "max |w_wheel - w_rail - dw| over time (eq. 23 check)"),
         "point_displacement": var(("speed", T, P), stack("point_displacement"), "m",
@@ -219,9 +259,10 @@ def passage_dataset(scenario: Scenario, sims: Sequence[Simulation]) -> xr.Datase
         irregularity=repr(scenario.irregularity) if not hasattr(
             scenario.irregularity, "values") else "sampled profile",
         accuracy=("steady state, exact" if sims[0].grid is None else
-                  f"time histories converge to about {scenario.output.tolerance:g} of their "
-                  "peak (discrete inverse transform on a chosen window; Gibbs ringing where "
-                  "the profile's curvature jumps)"),
+                  f"grid chosen for tolerance {scenario.output.tolerance:g}: displacements "
+                  "converge to about that fraction of their peak, contact forces to about "
+                  f"{20 * scenario.output.tolerance ** 0.5:.2g} of theirs (like 20 sqrt(tol), "
+                  "measured; Gibbs ringing where the profile's curvature jumps)"),
     )
     return ds
 
@@ -382,6 +423,10 @@ def passage_json(ds: xr.Dataset, scalar_speed: bool = True) -> dict:
             "static_load_N": float(w.static_load),
             "rail_dead_load_m": (float(w.rail_dead_load[0]) if scalar_speed
                                  else _series(w.rail_dead_load)),
+            "min_total_contact_force_N": (float(w.min_total_contact_force[0]) if scalar_speed
+                                          else _series(w.min_total_contact_force)),
+            "contact_loss_s": (float(w.contact_loss_duration[0]) if scalar_speed
+                               else _series(w.contact_loss_duration)),
             "contact_force_N": _nested(w.contact_force, scalar_speed),
             "displacement_m": _nested(w.wheel_displacement, scalar_speed),
             "rail_displacement_m": _nested(w.rail_displacement, scalar_speed),
@@ -475,18 +520,29 @@ def write_csv(ds: xr.Dataset, folder: Path) -> list[Path]:
 
 
 @contextlib.contextmanager
-def staged_output(out: Path):
-    """Write into a temporary folder beside ``out``; move the files in only on success.
+def staged_output(out: Path, command: str = ""):
+    """Write into a temporary folder beside ``out``; it becomes ``out`` only on success.
 
     A failure while computing or writing leaves ``out`` untouched (nothing half-written).
+    The folder gets a manifest (``fourtrack-manifest.json``: the files, the command, the
+    version); an existing ``out`` (the command line allows only an earlier fourtrack output,
+    with ``--force``) is replaced as a whole, so no file of an earlier run stays mixed in.
     """
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
+    old = None
     try:
         yield stage
-        out.mkdir(exist_ok=True)
-        for f in sorted(stage.iterdir()):
-            os.replace(f, out / f.name)
+        files = sorted(p.name for p in stage.iterdir())
+        (stage / "fourtrack-manifest.json").write_text(json.dumps(
+            {"files": files, "command": command, "fourtrack_version": fourtrack.__version__},
+            indent=1) + "\n")
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}-old-", dir=out.parent))
+            os.replace(out, old / out.name)
+        os.replace(stage, out)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)

@@ -49,7 +49,7 @@ and what to output.  SI units throughout, half track (one rail), the conventions
     snapshot_x = [-10.0, 10.0, 401]   # m: [start, stop, n] (or an explicit list of >3 values)
     receptance = [1.0, 2000.0, 400]   # Hz: [f_min, f_max, n] at the scenario speeds
     receptance_spacing = "log"        # "linear" (default) or "log"
-    tolerance = 1.0e-6                # relative accuracy that sets the time window and grid
+    tolerance = 1.0e-4                # relative accuracy that sets the time window and grid
     f_max = "auto"                    # Hz, or "auto"
     gravity = 9.81                    # m/s^2, for the static wheel loads
     time_range = "passage"            # output times: "passage" (while the train is within
@@ -105,7 +105,7 @@ class Output:
     snapshot_times: tuple[float, ...] = ()
     snapshot_x: tuple[float, ...] = ()
     receptance_hz: tuple[float, ...] = ()
-    tolerance: float = 1e-6
+    tolerance: float = 1e-4
     f_max: float | None = None
     gravity: float = 9.81
     time_range: tuple[float, float] | None = None  # None: the passage window
@@ -218,9 +218,12 @@ def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file (see the module docstring)."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ScenarioError(f"{path}: cannot read the scenario: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not a UTF-8 text file (byte {exc.start}); a scenario is "
+                            "TOML text") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -268,6 +271,8 @@ def scenario_from_dict(data: Mapping, source: str = "<dict>", base: Path | None 
     speeds = r.numbers(m, "motion", "speeds") if "speeds" in m else (r.number(m, "motion", "speed"),)
     if not speeds:
         raise r.fail("motion", "speeds = [] is empty")
+    if len(set(speeds)) != len(speeds):
+        raise r.fail("motion", f"speeds = {list(speeds)!r}: a speed is repeated")
     for v in speeds:
         if not v > 0:
             raise r.fail("motion", f"speed {v!r} m/s must be > 0: the train rolls over the "
@@ -447,6 +452,8 @@ def _output(r: _Reader, data: Mapping, track: Track) -> Output:
     st = r.numbers(o, w, "snapshot_times")
     if st and not sx:
         raise r.fail(w, "snapshot_times needs snapshot_x (where along the track, m)")
+    if sx and not st:
+        raise r.fail(w, "snapshot_x needs snapshot_times (when, s)")
     rec = r.numbers(o, w, "receptance")
     spacing = o.get("receptance_spacing", "linear")
     if spacing not in ("linear", "log"):
@@ -460,7 +467,7 @@ def _output(r: _Reader, data: Mapping, track: Track) -> Output:
                             f"{'0 <' if spacing == 'log' else '0 <='} f_min < f_max and integer "
                             f"n >= 2 ({spacing} spacing)")
         rec = tuple((np.geomspace if spacing == "log" else np.linspace)(f0, f1, int(n)).tolist())
-    tol = r.number(o, w, "tolerance", default=1e-6, positive=True)
+    tol = r.number(o, w, "tolerance", default=1e-4, positive=True)
     if not tol < 0.1:
         raise r.fail(w, f"tolerance = {tol!r} must be < 0.1 (a relative accuracy)")
     tr = o.get("time_range", "passage")

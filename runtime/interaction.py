@@ -8,8 +8,14 @@ with ``dw_i(Omega) = b_i dw(Omega)``, ``b_i = exp(-i Omega l_i / v)`` (eq. 41). 
     [I + A(Omega) K*(Omega)] w(Omega) = b(Omega) dw(Omega)                        (eq. 42)
 
 which, unlike eq. 39, never inverts ``K*`` (singular at ``Omega = 0``: the vehicle's rigid
-motion on its wheels).  One batched ``numpy.linalg.solve`` handles every frequency and every
-wheel of every vehicle of the train.
+motion on its wheels).  Two solvers, equal to rounding (tested):
+
+``sweep`` (default; :mod:`~fourtrack.runtime.coupling`)
+    the rail waves between vehicles carried along the train front to back and back to front:
+    ``O(m)`` per frequency, memory bounded by a chunk of frequencies;
+``dense``
+    the ``m x m`` matrix ``A`` formed and one batched ``numpy.linalg.solve`` for every
+    frequency: ``O(m^3)`` per frequency and ``m^2`` memory, the check of the sweep.
 """
 
 from __future__ import annotations
@@ -18,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import coupling
 from .receptance import PoleExpansion
 from .track import Track
 from .train import Train
@@ -33,23 +40,37 @@ class ContactResponse:
 
     Attributes
     ----------
-    wheel, rail : ndarray (n_Omega, m)
-        Contact-DOF (wheel) and rail displacement at the contacts (m per unit of ``dw``'s
-        transform unit).
+    wheel : ndarray (n_Omega, m)
+        Contact-DOF (wheel) displacement (m per unit of ``dw``'s transform unit).
     force : ndarray (n_Omega, m)
         Contact forces, positive downward on the rail (N per unit).
-    excitation : ndarray (n_Omega, m)
-        The irregularity under each wheel, ``b_i dw(Omega)``.
+    layers : ndarray (n_Omega, n_layers, m)
+        Every layer under the contacts (m per unit); ``layers[:, 0]`` is :attr:`rail`.
+    dw, wheel_excitation
+        The inputs: the rail irregularity's transform under the leading wheel ``(n_Omega,)``
+        and the irregularities carried by the wheels ``(n_Omega, m)`` (either may be None).
     """
 
     Omega: np.ndarray
     speed: float
     positions: np.ndarray
     wheel: np.ndarray
-    rail: np.ndarray
     force: np.ndarray
-    excitation: np.ndarray
+    layers: np.ndarray
     poles: PoleExpansion
+    dw: np.ndarray | None = None
+    wheel_excitation: np.ndarray | None = None
+
+    @property
+    def rail(self) -> np.ndarray:
+        """Rail displacement at the contacts, ``(n_Omega, m)``."""
+        return self.layers[:, 0]
+
+    @property
+    def excitation(self) -> np.ndarray:
+        """The irregularity under each wheel, ``b_i dw(Omega)`` plus the wheels' own."""
+        return excitation(self.Omega, self.positions, self.speed, self.dw,
+                          self.wheel_excitation)
 
 
 def times_blocks(A: np.ndarray, blocks: list[tuple[slice, np.ndarray]]) -> np.ndarray:
@@ -85,9 +106,21 @@ def delays(Omega: np.ndarray, positions: np.ndarray, v: float) -> np.ndarray:
     return np.exp(-1j * np.asarray(Omega)[:, None] * np.asarray(positions)[None, :] / v)
 
 
+def excitation(Omega: np.ndarray, positions: np.ndarray, v: float, dw: np.ndarray | None,
+               wheel_excitation: np.ndarray | None = None) -> np.ndarray:
+    """``w_wheel - w_rail`` at each contact: ``b_i dw`` (eq. 41) plus the wheels' own
+    irregularities, shape ``(n_Omega, m)``."""
+    out = np.zeros((np.size(Omega), np.size(positions)), dtype=complex)
+    if dw is not None:
+        out += delays(Omega, positions, v) * np.asarray(dw)[:, None]
+    if wheel_excitation is not None:
+        out += wheel_excitation
+    return out
+
+
 def contact_response(track: Track, train: Train, v: float, Omega: np.ndarray,
-                     dw: np.ndarray | None, wheel_excitation: np.ndarray | None = None
-                     ) -> ContactResponse:
+                     dw: np.ndarray | None, wheel_excitation: np.ndarray | None = None,
+                     method: str = "sweep") -> ContactResponse:
     """Solve eq. 42 for all ``Omega`` at once.
 
     Parameters
@@ -105,6 +138,8 @@ def contact_response(track: Track, train: Train, v: float, Omega: np.ndarray,
         Irregularities carried by the wheels (out-of-roundness, positive = loss of radius,
         which acts like a rail depression), already as seen at each contact: added to the
         rail term without delays.
+    method : {"sweep", "dense"}
+        The solver (module docstring); equal to rounding.
     """
     if not v > 0:
         raise InteractionError(
@@ -114,18 +149,28 @@ def contact_response(track: Track, train: Train, v: float, Omega: np.ndarray,
     Omega = Omega.astype(complex if np.iscomplexobj(Omega) else float)
     positions = train.wheel_positions
     poles = track.poles(Omega, v)
-    A = poles.matrix(positions)
-    excitation = np.zeros((Omega.size, positions.size), dtype=complex)
-    if dw is not None:
-        excitation += delays(Omega, positions, v) * np.asarray(dw)[:, None]
-    if wheel_excitation is not None:
-        excitation += wheel_excitation
+    dw = None if dw is None else np.asarray(dw)
+
+    def excitation_at(idx):
+        return excitation(Omega[idx], positions, v, None if dw is None else dw[idx],
+                          None if wheel_excitation is None else wheel_excitation[idx])
+
+    done = dict(Omega=Omega, speed=float(v), positions=positions, poles=poles, dw=dw,
+                wheel_excitation=wheel_excitation)
+    if method == "sweep":
+        wheel, force, layers = coupling.solve(
+            poles.roots, poles.residues, positions, train.vehicle_kinds(),
+            lambda kind, idx: train.kind_impedance(kind, Omega[idx]), excitation_at)
+        return ContactResponse(wheel=wheel, force=force, layers=layers, **done)
+    if method != "dense":
+        raise InteractionError(f"method = {method!r}; allowed: 'sweep', 'dense'")
     # K* is block diagonal (vehicles couple only through the track): A K* and K* w by blocks
+    A = poles.matrix(positions)
     blocks = train.wheel_impedance_blocks(Omega)
     system = times_blocks(A, blocks)
     system += np.eye(len(positions))
-    wheel = np.linalg.solve(system, excitation[..., None])[..., 0]
+    wheel = np.linalg.solve(system, excitation_at(slice(None))[..., None])[..., 0]
     force = vehicle_forces(blocks, wheel)
-    rail = (A @ force[..., None])[..., 0]
-    return ContactResponse(Omega=Omega, speed=float(v), positions=positions, wheel=wheel,
-                           rail=rail, force=force, excitation=excitation, poles=poles)
+    layers = np.stack([(poles.matrix(positions, layer) @ force[..., None])[..., 0]
+                       for layer in range(poles.residues.shape[0])], axis=1)
+    return ContactResponse(wheel=wheel, force=force, layers=layers, **done)

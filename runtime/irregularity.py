@@ -14,10 +14,16 @@ transform ``DW(k) = ∫ dw(x) exp(-i k x) dx`` (m^2); a wheel at ``x = v t - l``
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from .checks import real
+
+#: Steepest slope of a cosine dip that the linear theory is used for (rad).
+MAX_SLOPE = 0.1
 
 
 class IrregularityError(ValueError):
@@ -40,9 +46,18 @@ class CosineDip:
     depth: float
 
     def __post_init__(self) -> None:
+        for name in ("start", "length", "depth"):
+            object.__setattr__(self, name, real("CosineDip", name, getattr(self, name), "m"))
         _positive("length", self.length)
-        if not np.isfinite(self.depth):
-            raise IrregularityError(f"irregularity depth = {self.depth!r} must be finite")
+        if not (np.isfinite(self.depth) and np.isfinite(self.start)):
+            raise IrregularityError(f"irregularity start = {self.start!r}, depth = "
+                                    f"{self.depth!r} must be finite")
+        slope = np.pi * abs(self.depth) / self.length
+        if slope > MAX_SLOPE:
+            raise IrregularityError(
+                f"irregularity depth = {self.depth:g} m over length = {self.length:g} m: its "
+                f"steepest slope pi depth / length = {slope:.3g} is above {MAX_SLOPE:g}, where "
+                "the linear theory (small slopes, permanent contact) does not hold")
 
     @property
     def extent(self) -> tuple[float, float]:
@@ -92,7 +107,12 @@ class Harmonic:
     phase: float = 0.0
 
     def __post_init__(self) -> None:
+        for name in ("wavelength", "amplitude", "phase"):
+            object.__setattr__(self, name, real("Harmonic", name, getattr(self, name)))
         _positive("wavelength", self.wavelength)
+        if not (np.isfinite(self.amplitude) and np.isfinite(self.phase)):
+            raise IrregularityError(f"irregularity amplitude = {self.amplitude!r}, phase = "
+                                    f"{self.phase!r} must be finite")
 
     @property
     def wavenumber(self) -> float:
@@ -116,6 +136,8 @@ class SampledProfile:
     values: np.ndarray
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "x0", real("SampledProfile", "x0", self.x0, "m"))
+        object.__setattr__(self, "dx", real("SampledProfile", "dx", self.dx, "m"))
         _positive("dx", self.dx)
         values = np.asarray(self.values, dtype=float)
         if values.ndim != 1 or values.size < 2:
@@ -129,13 +151,20 @@ class SampledProfile:
         """Two columns ``x (m), dw (m)`` on a uniform grid; a header line is allowed."""
         path = Path(path)
         try:
-            data = np.loadtxt(path, delimiter=",", ndmin=2, comments="#",
-                              skiprows=_header_lines(path))
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")     # an empty file: our message below
+                data = np.loadtxt(path, delimiter=",", ndmin=2, comments="#",
+                                  skiprows=_header_lines(path))
         except (OSError, ValueError) as exc:
             raise IrregularityError(f"{path}: cannot read two numeric columns x, dw: {exc}"
                                     ) from None
+        if data.size == 0:
+            raise IrregularityError(f"{path}: no data rows (expected two columns x, dw)")
         if data.shape[1] != 2:
             raise IrregularityError(f"{path}: expected 2 columns (x, dw), got {data.shape[1]}")
+        if data.shape[0] < 2:
+            raise IrregularityError(f"{path}: {data.shape[0]} data row; a profile needs at "
+                                    "least 2 samples")
         x = data[:, 0]
         dx = np.diff(x)
         if np.any(dx <= 0) or np.ptp(dx) > 1e-6 * dx.mean():

@@ -147,6 +147,9 @@ def parameter_set_from_dict(data: Mapping[str, object], where: str,
     for key in ("model", "parameters"):
         if key not in data:
             raise ParameterError(f"{where}: missing key {key!r}")
+    if module is not None and str(data["model"]) != module.NAME:
+        raise ParameterError(f"{where}: model = {data['model']!r}, but it is used for model "
+                             f"{module.NAME!r}")
     module = module or _model_module(str(data["model"]), where)
     raw = data["parameters"]
     if not isinstance(raw, Mapping):

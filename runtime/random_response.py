@@ -91,11 +91,7 @@ def stationary_response(track: Track, train: Train, v: float, spectrum: Spectrum
     S_in = spectrum.psd(2 * np.pi * f / v) * 2 * np.pi / v
     psd = {name: np.abs(getattr(H, attr)) ** 2 * S_in[:, None]
            for name, attr in (("contact_force", "force"), ("wheel", "wheel"), ("rail", "rail"))}
-    vehicle = []
-    for veh, s in zip(train.vehicles, train.wheel_slices, strict=True):
-        free = veh.free_dofs(H.Omega, H.wheel[:, s])
-        vehicle.append(np.abs(np.concatenate([free, H.wheel[:, s]], axis=1)) ** 2
-                       * S_in[:, None])
+    vehicle = [np.abs(d) ** 2 * S_in[:, None] for d in train.vehicle_dofs(H.Omega, H.wheel)]
     rms, err = {}, {}
     for name, S in [*psd.items(), ("irregularity", S_in[:, None])]:
         rms[name], err[name] = _rms(S, f)

@@ -24,18 +24,28 @@ back to time by an inverse real FFT over a window of length ``T`` from ``t0``.  
 Both truncate in frequency where the discarded tail of the irregularity's spectrum changes
 the profile by less than ``tol`` of its depth (cosine dip: spectrum ``~ u^-3``, tail
 ``~ 1 / (2 pi u^2)``), or at the profile's Nyquist frequency for sampled data; a coarser
-``f_max`` is refused.  With the default ``tol = 1e-6`` the time histories of the paper's
-examples converge to about ``1e-6`` of their peak (tested by refinement), except within a
-few samples of the instants where a cosine dip's curvature jumps (Gibbs).
+``f_max`` is refused.
+
+Accuracy (measured against ``tol = 1e-8``, the paper's bogie over a 2 m dip and the quarter
+car over a 20 m dip on ``slab_track``; ``tests/test_interaction.py`` asserts the bounds
+below): displacements (rail, layers, wheels) converge to about ``tol`` of their peak or
+better.  Contact forces converge more slowly, like ``sqrt(tol)``: a rigid wheel over a
+cosine dip has a force that jumps where the dip's curvature jumps, so its spectrum decays
+only like ``1 / f``; at the default ``tol = 1e-4`` the force is within about ``2e-3`` of its
+peak (5e-3 for the quarter car within a few samples of the jumps, 3e-4 elsewhere), at
+``1e-6`` within ``1.1e-4``.  The default ``1e-4`` is what an engineer reads a force to
+(0.2 %); tighter tolerances cost frequencies like ``sqrt(1 / tol) ln(1 / tol)``.
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .interaction import ContactResponse, contact_response
+from . import checks, resources, stack
+from .interaction import ContactResponse, InteractionError, contact_response
 from .irregularity import CosineDip, Harmonic, SampledProfile
 from .track import Track
 from .train import Train
@@ -43,6 +53,34 @@ from .train import Train
 
 class WindowError(ValueError):
     """The requested time window or frequency grid cannot resolve the response."""
+
+
+class ContactLossWarning(UserWarning):
+    """The total contact force goes below zero: the wheel would lose contact."""
+
+
+def warn_contact_loss(sim: Simulation, v: float) -> None:
+    """Warn (:class:`ContactLossWarning`, in words) when a wheel's total contact force goes
+    below zero: the linear model keeps the wheel on the rail, so the results are not
+    physical there."""
+    low, duration = sim.contact_loss()
+    lost = np.nonzero(low < 0)[0]
+    if lost.size:
+        i = lost[np.argmin(low[lost])]
+        warnings.warn(ContactLossWarning(
+            f"v = {v:g} m/s: the total contact force of wheel(s) "
+            f"{', '.join(str(j + 1) for j in lost)} goes below zero (wheel {i + 1}: down to "
+            f"{low[i] / 1e3:.4g} kN against a static load of {sim.static_load[i] / 1e3:.4g} kN, "
+            f"for {duration[i] * 1e3:.3g} ms): the wheel would lose contact, which the model "
+            "(permanent contact) does not allow for; the results are not physical there"),
+            stacklevel=3)
+
+
+#: Default accuracy target of passages (see the module docstring for what it buys).
+DEFAULT_TOL = 1e-4
+
+#: Bound (bytes) on the temporaries of one block of inverse transforms in :meth:`Grid.to_time`.
+TO_TIME_BYTES = resources.TO_TIME_BYTES
 
 
 @dataclass(frozen=True)
@@ -87,10 +125,19 @@ class Grid:
         """
         shape = (-1,) + (1,) * (spectrum.ndim - 1)
         phase = np.exp(1j * self.Omega.real * self.t0).reshape(shape)
-        y = np.fft.irfft(spectrum * phase, n=self.n, axis=0)[:self.n_time] / self.dt
+        flat = spectrum.reshape(spectrum.shape[0], -1)
+        out = np.empty((self.n_time, flat.shape[1]))
+        # a few columns at a time: the full-length inverse transform is needed only in part
+        # (the output window), so its temporaries stay bounded by TO_TIME_BYTES
+        step = max(1, int(TO_TIME_BYTES // (24 * self.n)))
+        for c in range(0, flat.shape[1], step):
+            block = flat[:, c:c + step] * phase.reshape(-1, 1)
+            out[:, c:c + step] = np.fft.irfft(block, n=self.n, axis=0)[:self.n_time]
+        out = out.reshape((self.n_time,) + spectrum.shape[1:])
+        out /= self.dt
         if self.decay:
-            y *= np.exp(self.decay * self.time).reshape(shape)
-        return y
+            out *= np.exp(self.decay * self.time).reshape(shape)
+        return out
 
 
 def next_fast_len(n: int) -> int:
@@ -122,7 +169,7 @@ def _needed_f_max(irregularity, v: float, tol: float) -> float:
 AMPLIFICATION = np.e**2
 
 
-def choose_grid(train: Train, v: float, irregularity, tol: float = 1e-6,
+def choose_grid(train: Train, v: float, irregularity, tol: float = DEFAULT_TOL,
                 f_max: float | None = None, duration: float | None = None,
                 t_start: float | None = None, window: str = "exponential",
                 margin: float = 10.0) -> Grid:
@@ -182,6 +229,52 @@ def choose_grid(train: Train, v: float, irregularity, tol: float = 1e-6,
     return Grid(t0=t0, dt=T / n, n=n)
 
 
+def _check_passage_arguments(where: str, track, train, v, tol) -> tuple[float, float]:
+    """Types and ranges of the arguments every passage takes; ``(v, tol)`` as floats."""
+    checks.instance(where, "track", track, Track, "Track.from_catalog(model, parameters)")
+    from .train import Vehicle
+
+    hint = ("wrap a single vehicle as Train((vehicle,))" if isinstance(train, Vehicle)
+            else "Train((Vehicle.from_catalog(...), ...))")
+    checks.instance(where, "train", train, Train, hint)
+    v = checks.real(where, "v", v, "m/s")
+    if not (np.isfinite(v) and v > 0):
+        raise InteractionError(f"{where}: speed v = {v!r} m/s must be > 0 and finite: the "
+                               "vehicles roll over the irregularity")
+    tol = checks.real(where, "tol", tol)
+    if not 0 < tol < 0.1:
+        raise WindowError(f"{where}: tol = {tol!r} must be in (0, 0.1) (a relative accuracy)")
+    return v, tol
+
+
+def passage_memory(track: Track, train: Train, grid: Grid, n_points: int = 0,
+                   n_snapshot_x: int = 0) -> float:
+    """Estimated peak memory (bytes) of :func:`simulate` on ``grid`` (the memory plan)."""
+    n_dofs = sum(len(veh.module.DOFS) for veh in train.vehicles)
+    return resources.passage_bytes(grid.n, grid.n_time, train.n_wheels, len(track.layers),
+                                   stack.degrees(track.module)[1], n_dofs,
+                                   len(train.vehicles), n_points,
+                                   n_snapshot_x * len(track.layers))
+
+
+def check_passage(track: Track, train: Train, grid: Grid, tol: float, n_points: int = 0,
+                  n_snapshot_x: int = 0, window: str = "", what: str = "this passage") -> None:
+    """Refuse (:class:`~fourtrack.runtime.resources.ResourceError`) a passage whose
+    estimated peak memory (:func:`passage_memory`) is over the budget, before anything is
+    allocated.  The message gives the grid and what set it: the output window (``window``
+    says where it came from, e.g. a far fixed point) and the tolerance."""
+    T_out = grid.n_time * grid.dt
+    resources.check(
+        what, passage_memory(track, train, grid, n_points, n_snapshot_x),
+        {"FFT grid": f"{grid.n:.4g} samples, {grid.duration:.4g} s at dt = {grid.dt:.3g} s",
+         "output window": f"{T_out:.4g} s{' ' + window if window else ''}",
+         "frequency range": f"0 to {0.5 / grid.dt:.4g} Hz, set by the irregularity and "
+                            f"tolerance {tol:g}",
+         "wheels": str(train.n_wheels)},
+        "Shorten the output window (time_range, fewer or nearer fixed points), loosen the "
+        "tolerance, or run fewer vehicles.")
+
+
 def irregularity_spectrum(irregularity, Omega: np.ndarray, v: float) -> np.ndarray:
     """``dw(Omega)`` under the leading wheel: ``DW(Omega / v) / v`` (m s)."""
     return irregularity.spectrum(Omega / v) / v
@@ -214,6 +307,19 @@ class Simulation:
     snapshot_dead_load: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0)))
     response: ContactResponse | None = None
     grid: Grid | None = None
+
+    @property
+    def total_contact_force(self) -> np.ndarray:
+        """Static plus dynamic contact force (N), ``(n_t, m)``: below zero the wheel would
+        lift off, which the model (permanent contact) does not allow for."""
+        return self.static_load[None, :] + self.contact_force
+
+    def contact_loss(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per wheel: the smallest total contact force (N) and how long (s) it is below
+        zero on the time axis (0: the wheel keeps contact)."""
+        total = self.total_contact_force
+        dt = np.diff(self.time).mean() if self.time.size > 1 else 0.0
+        return total.min(axis=0), (total < 0).sum(axis=0) * dt
 
     @property
     def contact_residual(self) -> float:
@@ -257,7 +363,8 @@ def _snapshot_dead_load(track: Track, train: Train, v: float, sx: np.ndarray, st
 
 
 def simulate(track: Track, train: Train, v: float, irregularity, points=(),
-             tol: float = 1e-6, f_max: float | None = None, duration: float | None = None,
+             tol: float = DEFAULT_TOL, f_max: float | None = None,
+             duration: float | None = None,
              t_start: float | None = None, g: float = 9.81,
              point_margin: float = 10.0, snapshot_times=(), snapshot_x=(),
              window: str = "exponential", wheel_irregularities: dict | None = None
@@ -274,12 +381,19 @@ def simulate(track: Track, train: Train, v: float, irregularity, points=(),
     columns (which then hold ``dw + dr``), the vehicle DOFs, the fixed-point histories and the
     snapshots (uniform ``snapshot_x``).
     """
+    v, tol = _check_passage_arguments("simulate", track, train, v, tol)
+    if isinstance(irregularity, Harmonic):
+        raise checks.InputTypeError("simulate: a Harmonic irregularity has an exact steady "
+                                    "state; use steady_state(track, train, v, harmonic)")
+    checks.instance("simulate", "irregularity", irregularity, CosineDip | SampledProfile,
+                    "a CosineDip or a SampledProfile")
     grid = choose_grid(train, v, irregularity, tol, f_max, duration, t_start, window)
     # put t = 0 (the leading wheel at x = 0) on a sample, so that passages line up with it
     grid = replace(grid, t0=np.floor(grid.t0 / grid.dt) * grid.dt)
     points = np.atleast_1d(np.asarray(points, dtype=float))
     st = np.atleast_1d(np.asarray(snapshot_times, dtype=float))
     sx = np.atleast_1d(np.asarray(snapshot_x, dtype=float))
+    check_passage(track, train, grid, tol, points.size, st.size * sx.size)
     layers = range(len(track.layers))
     t_end = grid.time[-1]
     if st.size and not np.all((grid.t0 <= st) & (st <= t_end)):
@@ -290,13 +404,8 @@ def simulate(track: Track, train: Train, v: float, irregularity, points=(),
     resp = contact_response(track, train, v, Omega, dw)
     t = grid.time
     positions = resp.positions
-    dofs = []
-    for veh, s in zip(train.vehicles, train.wheel_slices, strict=True):
-        free = veh.free_dofs(Omega, resp.wheel[:, s])
-        dofs.append(grid.to_time(np.concatenate([free, resp.wheel[:, s]], axis=1)))
-    under = grid.to_time(np.stack([
-        (resp.poles.matrix(positions, layer) @ resp.force[..., None])[..., 0]
-        for layer in layers], axis=1))
+    dofs = [grid.to_time(d) for d in train.vehicle_dofs(Omega, resp.wheel)]
+    under = grid.to_time(resp.layers)
     static, rail_static = _dead_load_under_wheels(track, train, v, g)
     # fields away from the contacts drop terms worth less than tol / 10 of each layer's peak
     atol = 0.1 * tol * np.abs(under).max(axis=(0, 2))
@@ -311,7 +420,7 @@ def simulate(track: Track, train: Train, v: float, irregularity, points=(),
         profile = profile + per.irregularity
         points_wheels = per.fixed_points(points, point_margin, atol[0])
         dofs = [d + p for d, p in zip(dofs, per.vehicle_dofs, strict=True)]
-    return Simulation(
+    sim = Simulation(
         time=t,
         positions=positions,
         contact_force=force,
@@ -337,6 +446,8 @@ def simulate(track: Track, train: Train, v: float, irregularity, points=(),
         response=resp,
         grid=grid,
     )
+    warn_contact_loss(sim, v)
+    return sim
 
 
 def deflection(resp: ContactResponse, grid: Grid, x: np.ndarray, t: np.ndarray,
@@ -424,6 +535,9 @@ def steady_state(track: Track, train: Train, v: float, irregularity: Harmonic, p
     (x_max + l_last + point_margin) / v``, at ``samples_per_period`` samples per period,
     unless ``time`` (s) is given.
     """
+    v, _ = _check_passage_arguments("steady_state", track, train, v, DEFAULT_TOL)
+    checks.instance("steady_state", "irregularity", irregularity, Harmonic,
+                    "other irregularities need simulate()")
     Omega0 = irregularity.wavenumber * v
     Om = np.array([Omega0])
     resp = contact_response(track, train, v, Om, np.array([irregularity.complex_amplitude]))
@@ -444,8 +558,7 @@ def steady_state(track: Track, train: Train, v: float, irregularity: Harmonic, p
         return np.real(amplitude[None, ...] * rot.reshape((-1,) + (1,) * amplitude.ndim))
 
     layers = range(len(track.layers))
-    under = np.stack([(resp.poles.matrix(positions, layer) @ resp.force[..., None])[..., 0]
-                      for layer in layers], axis=1)
+    under = resp.layers
 
     def field_at(x: np.ndarray, time: np.ndarray, layer: int) -> np.ndarray:
         # w(x, t) = Re(sum_j N_j G(x - v t + l_j, Omega0) exp(i Omega0 t)), exact
@@ -454,12 +567,9 @@ def steady_state(track: Track, train: Train, v: float, irregularity: Harmonic, p
         G = resp.poles.greens(xi, layer)[0]
         return np.real((G @ resp.force[0]) * np.exp(1j * Omega0 * time))
 
-    dofs = []
-    for veh, s in zip(train.vehicles, train.wheel_slices, strict=True):
-        free = veh.free_dofs(Om, resp.wheel[:, s])
-        dofs.append(history(np.concatenate([free, resp.wheel[:, s]], axis=1)))
+    dofs = [history(d) for d in train.vehicle_dofs(Om, resp.wheel)]
     static, rail_static = _dead_load_under_wheels(track, train, v, g)
-    return Simulation(
+    sim = Simulation(
         time=t,
         positions=positions,
         contact_force=history(resp.force),
@@ -481,6 +591,8 @@ def steady_state(track: Track, train: Train, v: float, irregularity: Harmonic, p
         response=resp,
         grid=None,
     )
+    warn_contact_loss(sim, v)
+    return sim
 
 
 def _weighted_forces(resp: ContactResponse, grid: Grid) -> np.ndarray:
@@ -498,80 +610,126 @@ def line_deflection(resp: ContactResponse, grid: Grid | None, x0: float, t0: flo
     """Dynamic deflection of ``layer`` at ``(x0 + s dx, t0 + s dt)``, ``s = 0 .. n-1``.
 
     The same sum as :func:`deflection` (exact on the grid), organised for a uniform line in
-    the ``(x, t)`` plane: a fixed point (``dx = 0``) or a snapshot (``dt = 0``).  Each
-    (frequency, pole) term is a geometric sequence along the line,
-    ``a exp(i (r xi_s + Omega t_s)) = a exp(i (r xi_ref + Omega t_ref)) z^s``, so blocks of
-    ``B ~ sqrt(n)`` samples become one matrix product ``(blocks x terms) @ (terms x B)``.
-    Offsets run away from the wheel (``|xi|`` growing), where ``|z^s| <= 1``: no overflow.
-    Cost ``n x n_terms`` multiply-adds in BLAS instead of as many complex exponentials.
+    the ``(x, t)`` plane: a fixed point (``dx = 0``) or a snapshot (``dt = 0``).
 
-    With ``atol > 0`` (m) the smallest terms are dropped as long as the sum of their
-    magnitudes, a bound on the error since every ``|exp(i r xi)| <= 1`` on its side, stays
-    below ``atol``; otherwise terms below ``1e-16`` of the largest.
+    Between two consecutive wheels along the line the wheels ahead of a sample act through
+    the upper poles and those behind through the lower ones, and their sum is a wave sum
+    from the nearest wheel with cumulative amplitudes (the wave amplitudes of
+    :mod:`~fourtrack.runtime.coupling`, built by one recurrence along the train): every sample
+    costs one sum over (frequency, pole) terms per side, whatever the number of wheels.
+    Each term is a geometric sequence along the line, ``a exp(i (r xi_s + Omega t_s)) =
+    a exp(i (r xi_ref + Omega t_ref)) z^s``, so blocks of ``B ~ sqrt(n)`` samples become one
+    matrix product ``(blocks x terms) @ (terms x B)``; offsets run away from the reference
+    wheel, where the wave factors decay.
+
+    With ``atol > 0`` (m) the smallest terms of each (interval, side) are dropped as long as
+    the sum of their magnitudes (times the window's largest restoring factor), a bound on the
+    error since every ``|exp(i r xi)| <= 1`` on its side, stays below ``atol / 2``; otherwise
+    terms below ``1e-16`` of the largest.
 
     ``weights`` replaces the inverse-FFT weights of ``grid``: ``1`` for a Fourier series
     ``Re sum_q N_q G exp(i Omega_q t)`` (periodic steady states).
     """
+    from .coupling import _sides
+
     coef = _weighted_forces(resp, grid) if weights is None else resp.force * weights[:, None]
-    if not np.any(coef):
-        return np.zeros(n)
+    out = np.zeros(n)
+    if not np.any(coef) or n == 0:
+        return out
     Om = resp.Omega
     keep = np.abs(coef).max(axis=1) > 1e-14 * np.abs(coef).max()
     coef, Om = coef[keep], Om[keep]
     roots, res = resp.poles.roots[keep], resp.poles.residues[layer][keep]
-    v = resp.speed
-    s_all = np.arange(n)
-    out = np.zeros(n)
+    v, pos = resp.speed, np.asarray(resp.positions, dtype=float)
+    m = pos.size
     dxi = dx - v * dt
-    for side, sign in ((roots.imag > 0, 1.0), (roots.imag < 0, -1.0)):
-        r, c = roots[side], res[side]
-        w = np.broadcast_to(Om[:, None], roots.shape)[side]
-        rows = np.nonzero(side)[0]
-        for j, l in enumerate(resp.positions):
-            xi = x0 - v * t0 + l + s_all * dxi
-            idx = np.nonzero(xi >= 0 if sign > 0 else xi < 0)[0]
+    base = x0 - v * t0 + pos                      # xi_j at s = 0
+    s_all = np.arange(n)
+    # interval k: the samples with exactly k wheels behind them (xi_j < 0 for j < k)
+    k_of_s = (base[None, :] + s_all[:, None] * dxi < 0).sum(axis=1)
+    intervals = [np.nonzero(k_of_s == k)[0] for k in range(m + 1)]
+    growth = float(np.exp(np.max(-np.imag(Om)) * max(t0, t0 + (n - 1) * dt, 0.0)))
+    (rU, gU), (rL, gL) = _sides(roots, res[None])
+    # wheels ahead of a sample act through the upper poles, referred to the nearest of them
+    # (wheel k of interval k), with amplitudes alpha_k = sum_{j >= k} N_j exp(i r (l_j - l_k))
+    # built back to front; wheels behind through the lower poles, referred to wheel k - 1,
+    # built front to back
+    sides = ((rU, gU[0], range(m - 1, -1, -1), 0, -1), (rL, gL[0], range(m), 1, 1))
+    for r, g, order, shift, direction in sides:
+        w = np.broadcast_to(Om[:, None], r.shape)
+        # the distance from the wheel handled before (the recurrence's step)
+        steps = [(j, pos[j - direction] - pos[j] if 0 <= j - direction < m else 0.0)
+                 for j in order]
+        # first pass: each term's largest amplitude over the intervals, for the truncation
+        amp = np.zeros(r.shape, dtype=complex)
+        biggest = np.zeros(r.shape)
+        for j, d in steps:
+            amp = amp * np.exp(1j * r * d) + coef[:, j, None]
+            biggest = np.maximum(biggest, np.abs(g * amp))
+        big = biggest > 1e-16 * biggest.max() if biggest.max() > 0 else biggest > 0
+        if atol > 0:
+            flat = np.argsort(biggest, axis=None)
+            dropped = np.cumsum(biggest.reshape(-1)[flat]) * growth <= atol / 2
+            big.reshape(-1)[flat[dropped]] = False
+        q, c = np.nonzero(big)
+        _interval_sums(out, r[q, c], g[q, c], w[q, c], coef, q, steps, intervals, shift,
+                       base, t0, dxi, dt, chunk)
+    return out
+
+
+def _flush(out: np.ndarray, pending: list, E: np.ndarray | None) -> None:
+    """The stacked block starts times the offsets, added where they belong (``-1``: past
+    an interval's end)."""
+    if pending:
+        R = np.concatenate([p[0] for p in pending])
+        P = np.concatenate([p[1] for p in pending])
+        vals = np.real(R @ E.T)
+        valid = P >= 0
+        out[P[valid]] += vals[valid]      # each sample once per side: no repeats
+        pending.clear()
+
+
+def _interval_sums(out: np.ndarray, r: np.ndarray, g: np.ndarray, w: np.ndarray,
+                   coef: np.ndarray, q: np.ndarray, steps, intervals, shift: int,
+                   base: np.ndarray, t0: float, dxi: float, dt: float, chunk: int,
+                   rows_per_product: int = 256) -> None:
+    """Add ``Re sum_terms g amp_k exp(i (r xi_k(s) + w t_s))`` over every interval's samples
+    to ``out``; term ``(q, r)`` has amplitude ``amp_k``, built wheel by wheel (``steps``:
+    wheel ``j`` and the distance to the next one) from the weighted forces ``coef[q, j]``.
+
+    Every interval walks away from its reference wheel in the same direction, so all share
+    one offset matrix ``z^o`` (``B x terms``, one exponential per term), and the block starts
+    of many intervals are stacked into one matrix product ``(starts x terms) @ (terms x B)``.
+    """
+    total = sum(idx.size for idx in intervals)
+    block = int(np.clip(np.sqrt(max(total, 1)), 16, 128))
+    for c0 in range(0, r.size, chunk):
+        rc, gc, wc, qc = r[c0:c0 + chunk], g[c0:c0 + chunk], w[c0:c0 + chunk], q[c0:c0 + chunk]
+        amp = np.zeros(rc.size, dtype=complex)
+        E, walk = None, 0
+        pending: list[tuple[np.ndarray, np.ndarray]] = []
+        for j, d in steps:
+            amp = amp * np.exp(1j * rc * d) + coef[qc, j] if d else amp + coef[qc, j]
+            idx = intervals[j + shift]
             if idx.size == 0:
                 continue
-            a = c * coef[rows, j]
-            mag = np.abs(a)
-            big = mag > 1e-16 * mag.max()
-            if atol > 0:
-                # the error budget is shared by the 2 m (wheel, side) sums
-                order = np.argsort(mag)
-                dropped = np.cumsum(mag[order]) <= atol / (2 * len(resp.positions))
-                big[order[dropped]] = False
-            a, rr, ww = a[big], r[big], w[big]
-            # walk away from the wheel: order the samples by growing |xi|
-            if np.abs(xi[idx[-1]]) < np.abs(xi[idx[0]]):
-                idx = idx[::-1]
-            step = 1 if idx.size < 2 else int(idx[1] - idx[0])
-            # blocks of ~sqrt(n): the block starts and the offsets both come from repeated
-            # products, so only one exponential per term is taken
-            block = int(np.ceil(np.sqrt(idx.size)))
-            starts = idx[::block]
-            offsets = np.arange(block) * step
-            for k0 in range(0, a.size, chunk):
-                ak, rk, wk = a[k0:k0 + chunk], rr[k0:k0 + chunk], ww[k0:k0 + chunk]
-                lam = rk * dxi + wk * dt                               # phase per sample
-                z = np.exp(1j * lam * step)            # one step away from the wheel
-                # z^s by repeated products (|z| <= 1 walking away from the wheel); rows are
-                # offsets so that every product runs over contiguous terms
-                E = np.empty((block, lam.size), dtype=complex)
+            if np.abs(base[j] + idx[-1] * dxi) < np.abs(base[j] + idx[0] * dxi):
+                idx = idx[::-1]           # walk away from the reference wheel j
+            sgn = 1 if idx.size < 2 else int(idx[1] - idx[0])
+            if E is None or sgn != walk:
+                _flush(out, pending, E)
+                walk = sgn
+                E = np.empty((block, rc.size), dtype=complex)
                 E[0] = 1.0
                 if block > 1:
-                    E[1:] = z
+                    E[1:] = np.exp(1j * (rc * dxi + wc * dt) * sgn)
                     np.cumprod(E, axis=0, out=E)
-                # the term at each block start: the first one times (z^block)^b
-                ref = np.empty((starts.size, lam.size), dtype=complex)
-                ref[0] = ak * np.exp(1j * (rk * xi[starts[0]] + wk * (t0 + starts[0] * dt)))
-                if starts.size > 1:
-                    ref[1:] = E[-1] * z
-                    np.cumprod(ref, axis=0, out=ref)
-                vals = sign * np.real(1j * (ref @ E.T))                   # (blocks, block)
-                pos = starts[:, None] + offsets[None, :]
-                valid = np.isin(pos, idx) if idx.size % block else None
-                if valid is None:
-                    out[pos.reshape(-1)] += vals.reshape(-1)
-                else:
-                    out[pos[valid]] += vals[valid]
-    return out
+            starts = idx[::block].astype(float)[:, None]
+            ref = (gc * amp) * np.exp(1j * (rc * (base[j] + starts * dxi)
+                                            + wc * (t0 + starts * dt)))
+            where = np.full(ref.shape[0] * block, -1)
+            where[:idx.size] = idx
+            pending.append((ref, where.reshape(-1, block)))
+            if sum(p[0].shape[0] for p in pending) >= rows_per_product:
+                _flush(out, pending, E)
+        _flush(out, pending, E)

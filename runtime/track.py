@@ -10,6 +10,7 @@ from types import ModuleType
 
 import numpy as np
 
+from . import checks
 from . import receptance as _rec
 from .critical import critical_speeds, local_resonances
 from .models import load_track
@@ -40,10 +41,18 @@ class Track:
         return self.module.LAYERS
 
     def poles(self, Omega: np.ndarray, v: float) -> _rec.PoleExpansion:
+        Omega = checks.frequencies("Track.poles", Omega)
+        v = checks.real("Track.poles", "v", v, "m/s")
         return _rec.pole_expansion(self.module, self.params, Omega, v)
 
     def receptance(self, Omega: np.ndarray, v: float) -> np.ndarray:
-        """Rail displacement per unit moving harmonic load (m/N): ``alpha / (2 pi)``."""
+        """Rail displacement per unit moving harmonic load (m/N): ``alpha / (2 pi)``.
+
+        ``Omega`` (rad/s): a finite 1-D array (or a number); ``v`` (m/s) finite."""
+        Omega = checks.frequencies("Track.receptance", Omega)
+        v = checks.real("Track.receptance", "v", v, "m/s")
+        if not np.isfinite(v):
+            raise _rec.TrackIntegralError(f"Track.receptance: v = {v!r} m/s must be finite")
         return _rec.receptance(self.module, self.params, Omega, v)
 
     def critical_speeds(self) -> np.ndarray:

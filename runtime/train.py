@@ -8,6 +8,7 @@ from types import ModuleType
 
 import numpy as np
 
+from . import checks
 from .models import load_vehicle
 from .parameters import ParameterSet, resolve_parameters
 
@@ -24,12 +25,28 @@ class Vehicle:
     parameters: ParameterSet
     position: float = 0.0
 
+    def __post_init__(self) -> None:
+        pos = checks.real("Vehicle", "position", self.position, "m")
+        if not np.isfinite(pos):
+            raise TrainError(f"Vehicle: position = {pos!r} m must be finite")
+        object.__setattr__(self, "position", pos)
+        wheels = np.asarray(self.module.wheel_positions(self.params), dtype=float)
+        if not np.all(np.isfinite(wheels)):
+            raise TrainError(f"vehicle {self.module.NAME} ({self.parameters.name}): wheel "
+                             f"positions {wheels.tolist()} m are not finite")
+        if np.any(np.diff(wheels) <= 0):
+            raise TrainError(
+                f"vehicle {self.module.NAME} ({self.parameters.name}): wheel positions "
+                f"{np.round(wheels, 6).tolist()} m must increase from front to back (two wheels "
+                "of one vehicle at the same place, or in the wrong order: check the geometry "
+                "parameters and overrides)")
+
     @classmethod
     def from_catalog(cls, model: str | Path, parameters: str | Path | dict,
                      position: float = 0.0, overrides: dict | None = None) -> Vehicle:
         module = load_vehicle(model)
         pset = resolve_parameters(module, parameters, overrides)
-        return cls(module, pset, float(position))
+        return cls(module, pset, position)
 
     @property
     def params(self):
@@ -75,7 +92,13 @@ class Train:
     vehicles: tuple[Vehicle, ...]
 
     def __post_init__(self) -> None:
+        if isinstance(self.vehicles, Vehicle):
+            raise checks.InputTypeError("Train: vehicles must be a sequence of Vehicle; wrap a "
+                                        "single vehicle as Train((vehicle,))")
         object.__setattr__(self, "vehicles", tuple(self.vehicles))
+        for i, veh in enumerate(self.vehicles):
+            checks.instance("Train", f"vehicles[{i}]", veh, Vehicle,
+                            "Vehicle.from_catalog(model, parameters, position)")
         if not self.vehicles:
             raise TrainError("a train needs at least one vehicle")
         pos = self.wheel_positions
@@ -120,6 +143,44 @@ class Train:
         Omega = Omega.astype(complex if np.iscomplexobj(Omega) else float)
         return [(s, veh.module.wheel_impedance(Omega, veh.params))
                 for veh, s in zip(self.vehicles, self.wheel_slices, strict=True)]
+
+    def vehicle_kinds(self) -> list[tuple[slice, int]]:
+        """``(wheel slice, kind)`` per vehicle; vehicles of one kind have the same model and
+        parameters (hence the same impedance), ``kind`` the index of the first of them."""
+        kinds, out = {}, []
+        for i, (veh, s) in enumerate(zip(self.vehicles, self.wheel_slices, strict=True)):
+            key = (veh.module.__name__, id(veh.module), tuple(sorted(veh.params.items())))
+            out.append((s, kinds.setdefault(key, i)))
+        return out
+
+    def kind_impedance(self, kind: int, Omega: np.ndarray) -> np.ndarray:
+        """``K*(Omega)`` (N/m) of the vehicles of ``kind`` (:meth:`vehicle_kinds`)."""
+        veh = self.vehicles[kind]
+        return veh.module.wheel_impedance(Omega, veh.params)
+
+    def vehicle_dofs(self, Omega: np.ndarray, wheel: np.ndarray, chunk: int = 8192):
+        """Every vehicle's DOF amplitudes ``(n_Omega, n_dofs)`` (module DOF order: free DOFs,
+        then contact DOFs) from the wheel amplitudes ``(n_Omega, m)`` of the whole train,
+        one vehicle at a time (a generator: a long train's vehicles are not all held).
+
+        The map from the contact DOFs to the free ones, ``-K_rr^-1 K_rm`` (the upper rows of
+        eq. 34), is formed once per vehicle kind."""
+        Omega = np.asarray(Omega)
+        Omega = Omega.astype(complex if np.iscomplexobj(Omega) else float)
+        maps: dict = {}
+        for s, kind in self.vehicle_kinds():
+            veh = self.vehicles[kind]
+            r = veh.n_free
+            if r and kind not in maps:
+                maps[kind] = np.empty((Omega.size, r, veh.module.N_CONTACT), dtype=complex)
+                for c0 in range(0, Omega.size, chunk):
+                    Z = veh.module.impedance(Omega[c0:c0 + chunk], veh.params)
+                    maps[kind][c0:c0 + chunk] = -np.linalg.solve(Z[..., :r, :r], Z[..., :r, r:])
+            out = np.empty((Omega.size, len(veh.module.DOFS)), dtype=complex)
+            if r:
+                out[:, :r] = (maps[kind] @ wheel[:, s, None])[..., 0]
+            out[:, r:] = wheel[:, s]
+            yield out
 
     def static_wheel_loads(self, g: float = 9.81) -> np.ndarray:
         """Static wheel loads on a rigid rail (N, positive downward), front to back."""

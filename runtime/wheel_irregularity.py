@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .checks import real
 from .interaction import contact_response
 from .irregularity import CosineDip
 from .track import Track
@@ -35,6 +36,7 @@ class WheelIrregularityError(ValueError):
 
 
 def _positive(cls: str, name: str, value: float) -> None:
+    value = real(cls, name, value, "m")
     if not (np.isfinite(value) and value > 0):
         raise WheelIrregularityError(f"{cls}: {name} = {value!r} must be > 0")
 
@@ -54,6 +56,11 @@ class WheelFlat:
         _positive("WheelFlat", "radius", self.radius)
         if self.depth is not None:
             _positive("WheelFlat", "depth", self.depth)
+        real("WheelFlat", "start", self.start, "m")
+        if self.depth is not None and self.depth >= self.radius:
+            raise WheelIrregularityError(
+                f"WheelFlat: depth = {self.depth:g} m is not smaller than the radius "
+                f"{self.radius:g} m: no wheel has such a flat")
         if self.length >= self.circumference / 4:
             raise WheelIrregularityError(
                 f"WheelFlat: length = {self.length:g} m is not small against the "
@@ -100,7 +107,9 @@ class PolygonalWheel:
             raise WheelIrregularityError(f"PolygonalWheel: order = {self.order!r} must be an "
                                          "integer >= 1")
         _positive("PolygonalWheel", "radius", self.radius)
-        if not np.isfinite(self.amplitude):
+        real("PolygonalWheel", "amplitude", self.amplitude, "m")
+        real("PolygonalWheel", "phase", self.phase, "rad")
+        if not np.isfinite(self.amplitude) or abs(self.amplitude) >= self.radius:
             raise WheelIrregularityError(f"PolygonalWheel: amplitude = {self.amplitude!r}")
 
     @property
@@ -173,7 +182,7 @@ class PeriodicResponse:
 
 
 def periodic_response(track: Track, train: Train, v: float, wheels: dict, t: np.ndarray,
-                      tol: float = 1e-6) -> PeriodicResponse:
+                      tol: float = 1e-4) -> PeriodicResponse:
     """The steady state at times ``t`` (s) for ``wheels = {wheel index: irregularity}``."""
     t = np.asarray(t, dtype=float)
     m_w = train.n_wheels
@@ -192,10 +201,8 @@ def periodic_response(track: Track, train: Train, v: float, wheels: dict, t: np.
         exc[:, i] = c
         resp = contact_response(track, train, v, Om, None, wheel_excitation=exc)
         responses.append(resp)
-        fields = [(A @ resp.force[..., None])[..., 0] for A in
-                  (resp.poles.matrix(resp.positions, layer) for layer in layers)]
-        vehicle = [np.concatenate([veh.free_dofs(Om, resp.wheel[:, s]), resp.wheel[:, s]], axis=1)
-                   for veh, s in zip(train.vehicles, train.wheel_slices, strict=True)]
+        fields = [resp.layers[:, layer] for layer in layers]
+        vehicle = list(train.vehicle_dofs(Om, resp.wheel))
         for h in range(0, Om.size, 2048):   # chunks bound the (time, harmonic) matrix
             rot = np.exp(1j * np.outer(t, Om[h:h + 2048]))
             out["force"] += np.real(rot @ resp.force[h:h + 2048])

@@ -7,7 +7,7 @@ import pytest
 
 from fourtrack.runtime.interaction import InteractionError, contact_response
 from fourtrack.runtime.irregularity import CosineDip
-from fourtrack.runtime.simulation import WindowError, choose_grid, dead_load, simulate
+from fourtrack.runtime.simulation import DEFAULT_TOL, WindowError, choose_grid, dead_load, simulate
 from fourtrack.runtime.track import Track
 from fourtrack.runtime.train import Train, Vehicle
 
@@ -38,12 +38,12 @@ def fig7(slab):
 
 def test_fig6_contact_restriction_and_fixed_point(fig6):
     sim = fig6
-    assert sim.contact_residual < 1e-6 * 1e-3            # eq. 23 at every time step
+    assert sim.contact_residual < DEFAULT_TOL * 1e-3     # eq. 23 at every time step
     i0 = int(np.argmin(np.abs(sim.time)))
     assert sim.time[i0] == pytest.approx(0.0, abs=1e-12)
     # the rail at x = 0 equals the contact-point trace when the wheel passes x = 0, within
     # the truncation bound of the field sums (terms worth 0.1 tol of the layer's peak)
-    bound = 0.1 * 1e-6 * np.abs(sim.layer_displacement).max(axis=(0, 2))
+    bound = 0.1 * DEFAULT_TOL * np.abs(sim.layer_displacement).max(axis=(0, 2))
     assert abs(sim.point_displacement[i0, 0] - sim.rail_displacement[i0, 0]) <= bound[0]
     # the snapshot at t = 0 passes through the rail under the wheel at x = 0, and the slab
     # snapshot (layer 2) is below the rail's there
@@ -55,7 +55,7 @@ def test_fig6_contact_restriction_and_fixed_point(fig6):
     # every layer under the contact: the rail's is wheel - dw (the solve's rail = A N), the
     # slab's is the slab snapshot at the wheel
     rail = sim.wheel_displacement - sim.irregularity
-    assert np.abs(sim.layer_displacement[:, 0, :] - rail).max() < 1e-6 * 1e-3
+    assert np.abs(sim.layer_displacement[:, 0, :] - rail).max() < DEFAULT_TOL * 1e-3
     assert abs(sim.layer_displacement[i0, 1, 0] - sim.snapshots[0, 1, k0]) <= bound[1]
     # far from the passage the fixed point is not evaluated; near it, it is
     assert np.isnan(sim.point_displacement[0, 0]) and np.isfinite(sim.point_displacement[i0, 0])
@@ -69,7 +69,7 @@ def test_fig6_contact_restriction_and_fixed_point(fig6):
 
 def test_fig7_interaction_through_track_and_bogie(fig7):
     sim = fig7
-    assert sim.contact_residual < 1e-6 * 1e-3
+    assert sim.contact_residual < DEFAULT_TOL * 1e-3
     l2 = sim.positions[1]
     assert l2 == pytest.approx(2.5)
     # wheel 2 reaches the dip at t = (start + l2) / v = 0.01875 s; before that its dynamic

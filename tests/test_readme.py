@@ -21,6 +21,6 @@ def test_readme_python_example_runs():
     finally:
         os.chdir(cwd)
     sim, ds, rnd = scope["sim"], scope["ds"], scope["rnd"]
-    assert sim.contact_residual < 1e-6 * 1e-3
+    assert sim.contact_residual < 1e-4 * 1e-3   # the default tolerance times the depth
     assert set(ds.speed.values) == {40.0, 80.0} and "receptance_real" in ds
     assert rnd.rms["contact_force"].shape == (2,)

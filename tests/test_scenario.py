@@ -217,4 +217,4 @@ def test_paper_scenarios_are_valid():
 
     for fig, text in paper.SCENARIOS.items():
         sc = scenario_from_dict(tomllib.loads(text), source=f"fig{fig}.toml")
-        assert sc.speeds == (80.0,) and sc.output.tolerance == 1e-5
+        assert sc.speeds == (80.0,) and sc.output.tolerance == 1e-4   # the default

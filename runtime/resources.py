@@ -1,0 +1,96 @@
+"""The memory plan: what a computation will allocate, estimated before it allocates.
+
+Every entry point that sizes arrays from user input (a passage's frequency grid, fixed
+points, snapshots, a receptance sweep) estimates its peak memory from the sizes alone and
+refuses, with :class:`ResourceError`, a study above the budget: the message says how much is
+needed, what drives it and what to change.  Nothing has been allocated at that point.
+
+The budget is half the machine's physical memory unless ``FOURTRACK_MEMORY_GB`` (a number of
+GiB) says otherwise.  The estimates count the large arrays of each step (complex spectra,
+poles and residues, time histories, the sweep's working set) plus a fixed allowance for the
+interpreter and libraries; they are checked against measured peaks (within a factor of two,
+``tests/test_resources.py``).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+
+#: Resident memory of the interpreter with numpy, scipy and fourtrack imported (bytes).
+BASELINE = 60 * 2**20
+GIB = 2**30
+#: The sweep's and the inverse transforms' bounds on their working sets (bytes), mirrored
+#: from :mod:`~fourtrack.runtime.coupling` and :mod:`~fourtrack.runtime.simulation`.
+SAVED_BYTES = 128 * 2**20
+TO_TIME_BYTES = 64 * 2**20
+
+
+class ResourceError(ValueError):
+    """A requested computation would exceed the memory budget (nothing was allocated)."""
+
+
+def budget() -> float:
+    """The memory budget (bytes): ``FOURTRACK_MEMORY_GB`` GiB, or half the physical memory."""
+    text = os.environ.get("FOURTRACK_MEMORY_GB")
+    if text is not None:
+        try:
+            value = float(text)
+        except ValueError:
+            value = float("nan")
+        if not value > 0:
+            raise ResourceError(f"FOURTRACK_MEMORY_GB = {text!r}: expected a positive number "
+                                "of GiB")
+        return value * GIB
+    try:
+        return 0.5 * os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):   # not POSIX: assume a small machine
+        return 4.0 * GIB
+
+
+def check(what: str, need: float, drivers: Mapping[str, str], advice: str) -> None:
+    """Refuse ``what`` if its estimated peak ``need`` (bytes) is above :func:`budget`.
+
+    ``drivers`` names the sizes behind the estimate (``{"frequencies": "1.2e6 (tolerance
+    1e-9, window 40 s)"}``), ``advice`` what the user can change.
+    """
+    limit = budget()
+    if need > limit:
+        sizes = "; ".join(f"{k} {v}" for k, v in drivers.items())
+        raise ResourceError(
+            f"{what} needs about {need / GIB:.3g} GiB, over the memory budget of "
+            f"{limit / GIB:.3g} GiB ({sizes}). {advice} (The budget is half the machine's "
+            "memory; set FOURTRACK_MEMORY_GB to change it.)")
+
+
+def passage_bytes(n_fft: int, n_out: int, m: int, n_layers: int, n_poles: int,
+                  n_vehicle_dofs: int, n_vehicles: int, n_points: int = 0,
+                  n_snapshot_values: int = 0) -> float:
+    """Peak bytes of :func:`~fourtrack.runtime.simulation.simulate` on an FFT grid of
+    ``n_fft`` samples (``n_out`` returned) for ``m`` wheels.
+
+    Frequency domain (complex, 16 bytes): the poles and the residues of every layer, with the
+    root finder's working copies (x 3); the wheel, force and layer spectra; the excitation;
+    the vehicle kinds' free-DOF maps and one vehicle's DOF spectra.  Time domain (8 bytes):
+    the force, wheel, profile and layer histories, every vehicle DOF, the fixed points.
+    The sweep's working set (:data:`~fourtrack.runtime.coupling.SAVED_BYTES`) and the inverse
+    transforms' blocks are bounded by their own constants.
+    """
+    n_freq = n_fft // 2 + 1
+    poles = 16.0 * n_freq * n_poles * (1 + n_layers) * 3
+    spectra = 16.0 * n_freq * (m * (2 + n_layers) + 1 + n_vehicle_dofs / max(n_vehicles, 1))
+    histories = 8.0 * n_out * (m * (3 + n_layers) + n_vehicle_dofs + 2 * n_points)
+    # the sweep keeps (wheels + poles / 2)(1 + poles / 2) numbers per vehicle and frequency of
+    # a chunk for its back substitution (at most SAVED_BYTES), the inverse transforms a block
+    # of columns (at most TO_TIME_BYTES)
+    nw = m / max(n_vehicles, 1)
+    per = 16.0 * n_vehicles * (nw + n_poles / 2 + 1) * (2 + n_poles / 2)
+    saved = min(n_freq * per, max(SAVED_BYTES, 256 * per))
+    inverse = min(TO_TIME_BYTES, 24.0 * n_fft * m * n_layers)
+    return BASELINE + poles + spectra + histories + 8.0 * n_snapshot_values + saved + inverse
+
+
+def frequency_bytes(n_freq: int, n_poles: int, n_layers: int, per_frequency: int = 0) -> float:
+    """Peak bytes of a pole expansion at ``n_freq`` frequencies (receptances, spectra), plus
+    ``per_frequency`` complex outputs per frequency."""
+    return BASELINE + 16.0 * n_freq * (n_poles * (1 + n_layers) * 3 + per_frequency)
