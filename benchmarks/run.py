@@ -3,6 +3,7 @@
     .venv/bin/python benchmarks/run.py            # everything (several minutes)
     .venv/bin/python benchmarks/run.py --quick    # rows 1 and 2, quad on a small subsample
     .venv/bin/python benchmarks/run.py --json     # the rows as a JSON list
+    .venv/bin/python benchmarks/run.py --only trains --only fig7   # some sections
 
 Each row: median, min and max of several runs (wall time, ``time.perf_counter``), the
 largest relative error against a reference where one applies, the number of frequencies.
@@ -16,10 +17,13 @@ is asserted; the README quotes the output with the machine it ran on.
    (the row says so); ``scipy.integrate.quad_vec`` over all frequencies at ``epsrel=1e-9``;
    fourtrack's own adaptive quadrature.  Errors against 30-digit mpmath at 20 frequencies
    including the two receptance peaks.
-2. Track matrix and contact solve for m = 2, 8, 32 wheelsets (a bogie; two and eight
-   four-axle cars), 4096 frequencies: roots, ``A_ij``, solve, inverse FFT.
-3. The paper's Fig. 7 scenario end to end, warm (in process) and cold (a new process).
-4. Import time of ``fourtrack.runtime`` and of the CLI (no sympy), peak memory of m = 32.
+2. Whole trains at the defaults, end to end (``simulate``, each in a new process for its own
+   peak memory): 1, 2, 8, 32 cars (4 to 128 wheelsets) over a 2 m dip at 80 m/s, with and
+   without a fixed point, the growth exponent of time per wheelset, the dense m x m solve
+   (the previous method) beside them, 2 cars at tol 1e-6, and 100 four-axle wagons.
+3. The paper's Fig. 7 scenario end to end (fixed point and snapshot included, default
+   tolerance), warm (in process) and cold (a new process).
+4. Import time of ``fourtrack.runtime`` and of the CLI (no sympy).
 5. Scaling with the number of frequencies (1k-64k) and of layers (1-3 in the catalog).
 """
 
@@ -324,19 +328,6 @@ def bench_imports() -> None:
             "assert 'sympy' not in sys.modules; print(d)")
     row("fourtrack-import-cli", subprocess_time(code, 5), None,
         note="import fourtrack.cli and build its parser")
-    code = ("import resource, sys; sys.path.insert(0, 'benchmarks'); import run; "
-            "from fourtrack.runtime.track import Track; "
-            "tr = Track.from_catalog('slab_track', 'slab_track_paper'); "
-            "g = run.Grid(t0=-0.5, dt=1 / 4000.0, n=8190); "
-            "dw = run.irregularity_spectrum(run.CosineDip(-1.0, 2.0, 1e-3), g.Omega, 80.0); "
-            "run.pipeline(tr, run.train_of(32), g, dw); "
-            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)")
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True, cwd=Path(__file__).parent.parent)
-    mib = float(res.stdout.split()[-1])
-    ROWS.append({"name": "fourtrack-train-m32-peak-memory", "median_s": None, "min_s": None,
-                 "max_s": None, "max_rel_err": None, "n_frequencies": N_FREQ,
-                 "note": f"peak resident memory {mib:.0f} MiB (whole process)"})
 
 
 def bench_scaling() -> None:
@@ -424,36 +415,47 @@ def table(rows: list[dict]) -> str:
 
 def ratios(rows: list[dict]) -> str:
     by = {r["name"]: r for r in rows}
-    ours = by["fourtrack-receptance-residues"]["median_s"]
+    pairs = [(name, "fourtrack-receptance-residues") for name in (
+        "baseline-receptance-eigvals", "baseline-receptance-quad-default",
+        "baseline-receptance-quad-1e-10", "baseline-receptance-quad_vec-1e-9",
+        "fourtrack-receptance-quadrature")]
+    pairs += [(f"baseline-train-{m}-wheelsets-dense-solve", f"fourtrack-train-{m}-wheelsets")
+              for m in (4, 8, 32)]
     out = []
-    for name in ("baseline-receptance-eigvals", "baseline-receptance-quad-default",
-                 "baseline-receptance-quad-1e-10", "baseline-receptance-quad_vec-1e-9",
-                 "fourtrack-receptance-quadrature"):
-        if name in by:
-            out.append(f"  {name:<42} / fourtrack-receptance-residues = "
-                       f"{by[name]['median_s'] / ours:,.1f}x")
+    for name, ours in pairs:
+        if name in by and ours in by:
+            out.append(f"  {name:<42} / {ours} = "
+                       f"{by[name]['median_s'] / by[ours]['median_s']:,.1f}x")
     return "\n".join(out)
+
+
+SECTIONS = {
+    "receptance": (bench_receptance, True),
+    "trains": (bench_trains, True),
+    "fig7": (lambda quick: bench_fig7(), False),
+    "imports": (lambda quick: bench_imports(), False),
+    "scaling": (lambda quick: bench_scaling(), False),
+    "deep": (lambda quick: bench_deep(), False),
+}
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="rows 1 and 2, quad subsampled")
     parser.add_argument("--json", action="store_true", help="print the rows as JSON")
+    parser.add_argument("--only", choices=sorted(SECTIONS), action="append",
+                        help="run only these sections (repeatable)")
     args = parser.parse_args(argv)
-    bench_receptance(args.quick)
-    bench_trains(args.quick)
-    if not args.quick:
-        bench_fig7()
-        bench_imports()
-        bench_scaling()
-        bench_deep()
+    for name, (run, in_quick) in SECTIONS.items():
+        if (args.only is None and (in_quick or not args.quick)) or name in (args.only or ()):
+            run(args.quick)
     if args.json:
         print(json.dumps(ROWS, indent=1))
         return 0
     print(f"# {platform.node()}: {platform.processor() or platform.machine()}, "
           f"{os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}")
     print(table(ROWS))
-    print("ratios (time of the row / time of fourtrack's residues, same run):")
+    print("ratios (time of the baseline / time of fourtrack's row, same run):")
     print(ratios(ROWS))
     return 0
 

@@ -369,7 +369,9 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except Exception as exc:
         if isinstance(exc, _input_errors()):
-            print(f"fourtrack: error: {exc}", file=sys.stderr)
+            where = getattr(args, "scenario", None)
+            prefix = f"{where}: " if where and where not in str(exc) else ""
+            print(f"fourtrack: error: {prefix}{exc}", file=sys.stderr)
             return 2
         if args.debug:
             raise

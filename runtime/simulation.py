@@ -394,6 +394,9 @@ def simulate(track: Track, train: Train, v: float, irregularity, points=(),
     st = np.atleast_1d(np.asarray(snapshot_times, dtype=float))
     sx = np.atleast_1d(np.asarray(snapshot_x, dtype=float))
     check_passage(track, train, grid, tol, points.size, st.size * sx.size)
+    # the exponential window damps every spectrum (Omega - i eps), so an undamped track
+    # would give numbers that depend on the window: refuse it on a few real frequencies
+    track.poles(np.linspace(0.0, np.pi / grid.dt, 9)[1:], v)
     layers = range(len(track.layers))
     t_end = grid.time[-1]
     if st.size and not np.all((grid.t0 <= st) & (st <= t_end)):

@@ -66,6 +66,8 @@ SCENARIO_EDITS = [
     (('parameters = "quarter_car_3dof_paper"', 'parameters = "bogie_5dof_paper"'),
      ["bogie_5dof_paper"]),
     (("position = 0.0", "position = 0.0\n[vehicles.overrides]\nm_w = -880.0"), ["m_w"]),
+    (('parameters = "rail_euler_paper"', 'parameters = "rail_euler_paper"\n'
+      '[track.overrides]\nc_support = 0.0'), ["real wavenumber axis", "undamped"]),
     (("position = 0.0", "position = 0.0\n[vehicles.overrides]\nm_w = 880.0\nm_w = 1.0"),
      ["not valid TOML"]),
 ]

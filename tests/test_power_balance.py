@@ -42,29 +42,68 @@ def track_dissipation(track, N, positions, Omega, v):
     return total
 
 
-@pytest.mark.parametrize("v, wavelength", [(40.0, 3.0), (80.0, 0.9), (120.0, 7.0)])
-def test_power_balance_bogie_on_euler_rail(v, wavelength):
-    track = Track.from_catalog("rail_euler", "rail_euler_paper")
-    bogie = Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper")
-    train = Train((bogie,))
+def balance(track: Track, train: Train, v: float, wavelength: float):
+    """Power fed in at the contacts, and dissipated in the vehicles and in the track (W)."""
     irr = Harmonic(wavelength=wavelength, amplitude=1e-4, phase=0.3)
     kappa = irr.wavenumber
     Om = np.array([kappa * v])
     resp = contact_response(track, train, v, Om, np.array([irr.complex_amplitude]))
     N = resp.force[0]
     l = resp.positions
-    # slope of the deformed rail at each contact: W'(-l_i) = sum_j N_j G'(l_j - l_i)
+    # slope of the deformed rail at each contact: W'(-l_i) = sum_j N_j G'(l_j - l_i).  Under
+    # its own load a Timoshenko rail has a kink (the shear force jumps by N, so the slope by
+    # N / GA): the load moves along the mean of the two slopes, G'(0) = (G'(0+) + G'(0-)) / 2
     poles = resp.poles
     dpoles = PoleExpansion(roots=poles.roots, residues=poles.residues * 1j * poles.roots[None])
-    slope_rail = (dpoles.greens(l[None, :] - l[:, None])[0] @ N)
+    dG = dpoles.greens(l[None, :] - l[:, None])[0]
+    upper = poles.roots[0].imag > 0
+    d_plus = np.sum(1j * dpoles.residues[0, 0][upper])       # closing above, xi -> 0+
+    d_minus = -np.sum(1j * dpoles.residues[0, 0][~upper])    # closing below, xi -> 0-
+    np.fill_diagonal(dG, 0.5 * (d_plus + d_minus))
+    slope_rail = dG @ N
     slope_irr = 1j * kappa * irr.complex_amplitude * np.exp(-1j * kappa * l)
     p_in = -v * 0.5 * np.real(np.sum(N * np.conj(slope_rail + slope_irr)))
     # vehicle dampers: all DOFs harmonic at Omega in the vehicle's frame
-    u = np.concatenate([bogie.free_dofs(Om, resp.wheel)[0], resp.wheel[0]])
-    C = bogie.module.damping_matrix(bogie.params)
-    p_vehicle = 0.5 * Om[0] ** 2 * np.real(np.conj(u) @ C @ u)
-    p_track = track_dissipation(track, N, l, Om[0], v)
+    p_vehicle = 0.0
+    for veh, s in zip(train.vehicles, train.wheel_slices, strict=True):
+        u = np.concatenate([veh.free_dofs(Om, resp.wheel[:, s])[0], resp.wheel[0, s]])
+        C = veh.module.damping_matrix(veh.params)
+        p_vehicle += 0.5 * Om[0] ** 2 * np.real(np.conj(u) @ C @ u)
+    return p_in, p_vehicle, track_dissipation(track, N, l, Om[0], v)
+
+
+@pytest.mark.parametrize("v, wavelength", [(40.0, 3.0), (80.0, 0.9), (120.0, 7.0)])
+def test_power_balance_bogie_on_euler_rail(v, wavelength):
+    track = Track.from_catalog("rail_euler", "rail_euler_paper")
+    train = Train((Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper"),))
+    p_in, p_vehicle, p_track = balance(track, train, v, wavelength)
     assert p_in > 0 and p_vehicle > 0 and p_track > 0
-    assert p_vehicle + p_track == pytest.approx(p_in, rel=1e-6)
-    print(f"v={v} lambda={wavelength}: in {p_in:.6e} W, vehicle {p_vehicle:.6e} W, "
-          f"track {p_track:.6e} W, imbalance {(p_vehicle + p_track) / p_in - 1:.2e}")
+    assert p_vehicle + p_track == pytest.approx(p_in, rel=1e-7)
+
+
+def catalog(name: str) -> Track:
+    from test_receptance import ballasted
+
+    presets = {"rail_timoshenko": "rail_timoshenko_paper", "slab_track": "slab_track_paper",
+               "slab_track_hbl": "slab_track_hbl_german"}
+    return ballasted() if name == "ballasted_track" else Track.from_catalog(name, presets[name])
+
+
+@pytest.mark.parametrize("name", ["rail_timoshenko", "slab_track", "ballasted_track",
+                                  "slab_track_hbl"])
+def test_power_balance_every_catalog_track(name):
+    """Every layer's dampers over the infinite track (Parseval in k), under a bogie."""
+    train = Train((Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper"),))
+    p_in, p_vehicle, p_track = balance(catalog(name), train, 70.0, 1.7)
+    assert p_in > 0 and p_vehicle > 0 and p_track > 0
+    assert p_vehicle + p_track == pytest.approx(p_in, rel=1e-7)
+
+
+def test_power_balance_two_car_train():
+    """Two cars (eight wheels) on the slab track: the waves between the cars carry power
+    from one to the other; the total still balances."""
+    cars = tuple(Vehicle.from_catalog("car_10dof", "car_10dof_paper_table3", 26.4 * i)
+                 for i in range(2))
+    p_in, p_vehicle, p_track = balance(catalog("slab_track"), Train(cars), 80.0, 2.3)
+    assert p_in > 0 and p_vehicle > 0 and p_track > 0
+    assert p_vehicle + p_track == pytest.approx(p_in, rel=1e-7)

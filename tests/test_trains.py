@@ -174,3 +174,31 @@ def test_huge_studies_are_refused_before_allocating(tmp_path, edit, driver):
     assert "over the memory budget of 2 GiB" in out.stderr and driver in out.stderr
     assert "Traceback" not in out.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_track_and_vehicle_equations_hold_for_a_train():
+    """What the contact residual cannot see: the rail under every wheel of a train of two
+    vehicles (the sweep carries the coupling between them) is the sum of all contact forces times the Green's function computed by the second
+    method (adaptive quadrature, no poles), and every vehicle's DOFs satisfy its own
+    equations of motion, ``Z(Omega) u = [0; -N]``."""
+    from fourtrack.runtime.receptance import greens_function_quad
+
+    track = Track.from_catalog("slab_track", "slab_track_paper")
+    train = Train((Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper"),
+                   Vehicle.from_catalog("quarter_car_3dof", "quarter_car_3dof_paper", 7.0)))
+    Om = 2 * np.pi * np.array([3.0, 47.0, 310.0])
+    resp = contact_response(track, train, V, Om, np.ones(Om.size))
+    l = train.wheel_positions
+    offsets = np.unique(np.round(l[None, :] - l[:, None], 9))
+    G = {xi: greens_function_quad(track.module, track.params, float(xi), Om, V)
+         for xi in offsets}
+    rail = np.stack([sum(G[np.round(l[j] - l[i], 9)] * resp.force[:, j] for j in range(l.size))
+                     for i in range(l.size)], axis=1)
+    assert np.abs(rail - resp.rail).max() <= 1e-7 * np.abs(resp.rail).max()
+    for veh, s, dofs in zip(train.vehicles, train.wheel_slices,
+                            train.vehicle_dofs(Om, resp.wheel), strict=True):
+        Z = veh.module.impedance(Om, veh.params)
+        lhs = (Z @ dofs[..., None])[..., 0]
+        rhs = np.zeros_like(lhs)
+        rhs[:, veh.n_free:] = -resp.force[:, s]
+        assert np.abs(lhs - rhs).max() <= 1e-9 * np.abs(resp.force).max()
