@@ -253,8 +253,13 @@ def load_toml(path: str | Path) -> dict[str, Any]:
             return tomllib.load(f)
     except FileNotFoundError:
         raise DeclarationError(f"{path}: no such file") from None
+    except UnicodeDecodeError as exc:
+        raise DeclarationError(f"{path}: not a UTF-8 text file (byte {exc.start}); a "
+                               "declaration is TOML text") from None
     except tomllib.TOMLDecodeError as exc:
         raise DeclarationError(f"{path}: not valid TOML: {exc}") from None
+    except OSError as exc:
+        raise DeclarationError(f"{path}: cannot read the declaration: {exc.strerror}") from None
 
 
 def load_track(path: str | Path) -> TrackDeclaration:

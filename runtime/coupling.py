@@ -122,6 +122,7 @@ def solve(roots: np.ndarray, residues: np.ndarray, positions: np.ndarray, vehicl
 
 
 def _solve_chunk(roots, residues, positions, vehicles, impedance, e):
+    """The sweep (module docstring) on one chunk of frequencies; ``e`` its excitation."""
     upper, lower = _sides(roots, residues)
     (rU, gU), (rL, gL) = upper, lower
     n, pU, pL = roots.shape[0], rU.shape[1], rL.shape[1]

@@ -128,7 +128,8 @@ def pole_expansion(module: ModuleType, params: Mapping[str, float], Omega: np.nd
         raise TrackIntegralError(
             f"poles of the track's receptance lie on the real wavenumber axis at "
             f"f = {Omega[i] / (2 * np.pi):.6g} Hz, v = {float(v):g} m/s (k = "
-            f"{roots[i][near_real[i]].real[0]:.6g} rad/m): the track is undamped there or the "
+            f"{roots[i][near_real[i]].real[0]:.6g} rad/m): the track is undamped there, or so "
+            "lightly damped that double precision cannot tell (|Im k| <= 1e-12 |k|), or the "
             "speed is at a critical speed; give every Kelvin-Voigt layer some damping"
         )
     return PoleExpansion(roots=roots, residues=residues)

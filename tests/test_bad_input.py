@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import small_scenario
 
 import fourtrack
 from fourtrack.cli import main
@@ -26,25 +27,7 @@ from fourtrack.runtime.wheel_irregularity import WheelIrregularityError
 
 ROOT = Path(__file__).resolve().parents[1]
 
-GOOD = """\
-[track]
-model = "rail_euler"
-parameters = "rail_euler_paper"
-[[vehicles]]
-model = "quarter_car_3dof"
-parameters = "quarter_car_3dof_paper"
-position = 0.0
-[motion]
-speed = 60.0
-[irregularity]
-type = "cosine_dip"
-start = -2.0
-length = 5.0
-depth = 1.0e-3
-[output]
-points = [0.0]
-tolerance = 1.0e-3
-"""
+GOOD = small_scenario()
 
 # (scenario text edit: (old, new), message fragments)
 SCENARIO_EDITS = [
@@ -221,6 +204,13 @@ def test_generate_refuses_bad_vehicle_declarations(tmp_path, capsys, edit, fragm
     out = tmp_path / "gen"
     code, err = run_cli(["generate", str(path), "--out", str(out)], capsys)
     assert_refused(code, err, fragments, out)
+
+
+def test_generate_refuses_a_binary_declaration(tmp_path, capsys):
+    (tmp_path / "d.toml").write_bytes(b"\x89PNG\x00\x01")
+    code, err = run_cli(["generate", str(tmp_path / "d.toml"), "--out", str(tmp_path / "g")],
+                        capsys)
+    assert_refused(code, err, ["d.toml", "not a UTF-8 text file"], tmp_path / "g")
 
 
 @pytest.mark.parametrize("argv, fragments", [

@@ -125,16 +125,22 @@ def test_convergence_with_the_grid(slab):
     assert np.sqrt(np.mean(diff**2)) < 1e-4 * np.abs(a.contact_force).max()
 
 
-def test_dead_load_at_rest_is_static_and_sums_wheels(slab):
+def test_dead_load_at_rest_is_hetenyis_beam_on_elastic_foundation():
+    """At v = 0 the moving dead load is static: on the Euler-Bernoulli rail on a Winkler
+    support it is Hetényi's closed form summed over the wheels,
+    w(x) = sum_i G_i beta / (2 k) exp(-beta |x_i|) (cos beta |x_i| + sin beta |x_i|),
+    beta = (k / 4 EI)^(1/4), written out here."""
+    track = Track.from_catalog("rail_euler", "rail_euler_paper")
     train = Train((one("bogie_5dof", "bogie_5dof_paper"),))
-    x = np.linspace(-20, 20, 9)
-    w = dead_load(slab, train, 0.0, x, 0.0)
-    G = train.static_wheel_loads()
-    g0 = slab.poles(np.zeros(1), 0.0)
-    by_hand = G[0] * g0.greens(x)[0].real + G[1] * g0.greens(x + 2.5)[0].real
-    np.testing.assert_allclose(w, by_hand, rtol=1e-12)
-    # static: the rail carries the weight; integral of the subgrade force equals sum G
-    assert w.max() > 0
+    x = np.linspace(-20, 20, 81)
+    w = dead_load(track, train, 0.0, x, 0.0)
+    EI, k = track.params["EI_rail"], track.params["k_support"]
+    beta = (k / (4 * EI)) ** 0.25
+    G = 9.81 * (880 + 1490 / 2 + 10150 / 2)          # Table 3: per wheel of the bogie
+    by_hand = sum(G * beta / (2 * k) * np.exp(-beta * np.abs(x + l))
+                  * (np.cos(beta * np.abs(x + l)) + np.sin(beta * np.abs(x + l)))
+                  for l in (0.0, 2.5))
+    np.testing.assert_allclose(w, by_hand, rtol=0, atol=1e-10 * by_hand.max())
 
 
 def test_bad_inputs(slab):

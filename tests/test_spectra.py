@@ -156,6 +156,8 @@ def test_band_levels_add_up_to_the_rms():
 
 
 def test_polygonal_wheel_is_a_steady_harmonic():
+    """Smoke test of the wheel-irregularity route on a bogie: the restriction and the single
+    frequency n v / C (the values are checked against the rail route in the tests below)."""
     track = Track.from_catalog("slab_track", "slab_track_paper")
     train = Train((Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper"),))
     poly = PolygonalWheel(order=3, amplitude=2e-5, radius=0.46, phase=0.3)
@@ -172,6 +174,46 @@ def test_polygonal_wheel_is_a_steady_harmonic():
     spec = np.abs(np.fft.rfft(r.contact_force[:-1, 0] * np.hanning(800)))
     f = np.fft.rfftfreq(800, t[1] - t[0])
     assert abs(f[np.argmax(spec)] - f0) < 2 * (f[1] - f[0])
+
+
+def test_polygon_on_a_quarter_car_equals_the_rail_harmonic():
+    """A single wheel cannot tell a polygon of order n from a rail profile of wavelength
+    C / n with the same amplitude and phase: the two routes (wheel excitation without delays,
+    ``periodic_response``; rail irregularity, ``steady_state``) give the same forces."""
+    from fourtrack.runtime.irregularity import Harmonic
+    from fourtrack.runtime.simulation import steady_state
+
+    track = Track.from_catalog("slab_track", "slab_track_paper")
+    train = Train((Vehicle.from_catalog("quarter_car_3dof", "quarter_car_3dof_paper"),))
+    poly = PolygonalWheel(order=5, amplitude=2e-5, radius=0.46, phase=0.7)
+    v = 40.0
+    t = np.linspace(0.0, 0.05, 401)
+    wheel = periodic_response(track, train, v, {0: poly}, t)
+    rail = steady_state(track, train, v, Harmonic(poly.circumference / 5, 2e-5, 0.7), time=t)
+    peak = np.abs(rail.contact_force).max()
+    np.testing.assert_allclose(wheel.contact_force, rail.contact_force, rtol=0, atol=1e-9 * peak)
+    np.testing.assert_allclose(wheel.rail_displacement, rail.rail_displacement, rtol=0,
+                               atol=1e-9 * np.abs(rail.rail_displacement).max())
+
+
+def test_flat_on_a_quarter_car_equals_its_periodic_rail_profile():
+    """The flat's periodic steady state equals the sum, harmonic by harmonic, of the steady
+    states of the rail profile with the flat's Fourier series (wavelengths C / m)."""
+    from fourtrack.runtime.irregularity import Harmonic
+    from fourtrack.runtime.simulation import steady_state
+
+    track = Track.from_catalog("slab_track", "slab_track_paper")
+    train = Train((Vehicle.from_catalog("quarter_car_3dof", "quarter_car_3dof_paper"),))
+    flat = WheelFlat(length=0.03, radius=0.46)
+    v = 20.0
+    t = np.linspace(0.0, 0.02, 201)
+    wheel = periodic_response(track, train, v, {0: flat}, t, tol=1e-3)
+    m, c = flat.harmonics(1e-3)
+    total = sum(steady_state(track, train, v, Harmonic(flat.circumference / mm, abs(cc),
+                                                        float(np.angle(cc))),
+                             time=t).contact_force for mm, cc in zip(m, c, strict=True))
+    peak = np.abs(total).max()
+    np.testing.assert_allclose(wheel.contact_force, total, rtol=0, atol=1e-9 * peak)
 
 
 def test_wheel_flat_profile_and_harmonics():
@@ -198,7 +240,11 @@ def test_wheel_flat_adds_to_a_rail_dip():
     x = np.linspace(-5.0, 5.0, 41)
     kw = dict(tol=1e-4, points=[0.5], snapshot_times=[0.01], snapshot_x=x)
     base = simulate(track, train, 80.0, dip, **kw)
-    both = simulate(track, train, 80.0, dip, wheel_irregularities=flat, **kw)
+    from fourtrack.runtime.simulation import ContactLossWarning
+
+    # a 40 mm flat at 80 m/s would lift the wheel: the warning says so
+    with pytest.warns(ContactLossWarning, match="wheel 1: down to"):
+        both = simulate(track, train, 80.0, dip, wheel_irregularities=flat, **kw)
     per = periodic_response(track, train, 80.0, flat, base.time, 1e-4)
     np.testing.assert_allclose(both.contact_force, base.contact_force + per.contact_force,
                                atol=1e-9 * np.abs(both.contact_force).max())
@@ -231,3 +277,19 @@ def test_hertz_stiffness():
     assert 1e9 < k < 2e9          # the usual order for a loaded wheel on a rail
     with pytest.raises(ValueError, match="static_load"):
         hertz_stiffness(-1.0, R1, R2)
+
+
+def test_rms_error_estimate_bounds_the_error_of_coarser_grids():
+    """``rms_error`` (the difference between the trapezoidal rule on the grid and on every
+    second point) bounds the actual error of the RMS against a 16x finer grid."""
+    track = Track.from_catalog("slab_track", "slab_track_paper")
+    train = Train((Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper"),))
+    sp, v = S.builtin("german_low"), 60.0
+    ref = stationary_response(track, train, v, sp, n=64001)
+    for n in (101, 401, 4001):
+        r = stationary_response(track, train, v, sp, n=n)
+        for name in ("contact_force", "wheel", "rail"):
+            err = np.abs(r.rms[name] - ref.rms[name])
+            assert np.all(err <= r.rms_error[name] + 1e-6 * ref.rms_error[name]), (n, name)
+            if n == 101:
+                assert np.all(err > 1e-9 * ref.rms[name])   # the coarse grid does err

@@ -1,0 +1,68 @@
+"""The command line's JSON contract: `fourtrack run` and `fourtrack receptance` output, in
+its documented forms (one speed, several, with receptance, stationary), validates against
+the JSON Schemas shipped in ``fourtrack/schemas/`` (every key, nesting and null)."""
+
+from __future__ import annotations
+
+import json
+from importlib import resources
+
+import jsonschema
+import pytest
+from conftest import DIP, small_scenario
+
+from fourtrack.cli import main
+
+SPECTRUM = "[spectrum]\nname = \"german_low\"\nwavelength_range = [1.0, 20.0]"
+
+
+def schema(name: str) -> dict:
+    return json.loads((resources.files("fourtrack") / "schemas" / name).read_text())
+
+
+def output(argv: list[str], capsys) -> dict:
+    assert main(argv) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+@pytest.mark.parametrize("motion, irregularity, out", [
+    ("speed = 60.0", DIP, "points = [0.0, 40.0]"),
+    ("speeds = [40.0, 60.0]", DIP, "points = [0.0]\nreceptance = [1.0, 100.0, 5]"),
+    ("speeds = [40.0, 60.0]", SPECTRUM, ""),
+    ("speed = 60.0", DIP + "\n" + SPECTRUM, "points = [0.0]"),
+])
+def test_run_output_matches_the_schema(tmp_path, capsys, motion, irregularity, out):
+    path = tmp_path / "s.toml"
+    path.write_text(small_scenario(motion, irregularity, out))
+    doc = output(["run", str(path), "--format", "json"], capsys)
+    jsonschema.validate(doc, schema("run.schema.json"))
+    if "wheels" in doc:
+        # a fixed point is not computed while the train is far from it: null, not a number
+        values = doc["points"][0]["rail_displacement_m"]
+        flat = values if not isinstance(values[0], list) else values[0]
+        assert None in flat and any(v is not None for v in flat)
+
+
+def test_receptance_output_matches_the_schema(capsys):
+    doc = output(["receptance", "rail_euler", "--parameters", "rail_euler_paper",
+                  "--speeds", "0,80", "--frequencies", "10,100", "--format", "json"], capsys)
+    jsonschema.validate(doc, schema("receptance.schema.json"))
+    assert len(doc["receptance_real"]) == 2 and len(doc["receptance_real"][0]) == 2
+
+
+def test_the_schema_sees_a_missing_key_and_an_unknown_one(tmp_path, capsys):
+    path = tmp_path / "s.toml"
+    path.write_text(small_scenario(output=""))
+    doc = output(["run", str(path), "--format", "json"], capsys)
+    bad = json.loads(json.dumps(doc))
+    del bad["wheels"][0]["contact_loss_s"]
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(bad, schema("run.schema.json"))
+    doc["undocumented"] = 1
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(doc, schema("run.schema.json"))
+
+
+def test_schemas_are_valid_json_schema():
+    for name in ("run.schema.json", "receptance.schema.json"):
+        jsonschema.Draft202012Validator.check_schema(schema(name))
