@@ -215,7 +215,12 @@ def _receptance(args: argparse.Namespace) -> int:
         f = (np.geomspace if args.log else np.linspace)(f0, f1, int(n))
     if np.any(f < 0):
         raise InputError(f"--frequencies {f[f < 0].tolist()} Hz: frequencies must be >= 0")
-    track = Track.from_catalog(args.track, args.parameters, _overrides(args.override))
+    model = args.track
+    if model.endswith(".toml"):
+        from fourtrack import declared  # derives once into the cache (sympy only here)
+
+        model = declared.module_path(Path(model))
+    track = Track.from_catalog(model, args.parameters, _overrides(args.override))
     from fourtrack import results
 
     with _progress(len(speeds), "speeds") as bar:
@@ -323,7 +328,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=_run)
 
     c = sub.add_parser("receptance", help="moving-contact rail receptance alpha/2pi (m/N)")
-    c.add_argument("track", help="catalog track or path to a generated .py module")
+    c.add_argument("track", help="catalog track, or a track declaration (.toml: derived once "
+                                 "into the cache)")
     c.add_argument("--parameters", required=True, help="preset name or parameter file")
     c.add_argument("--override", action="append", metavar="NAME=VALUE",
                    help="replace one parameter (SI units); repeatable")

@@ -265,3 +265,19 @@ def test_progress_bar_only_on_a_terminal():
     assert pipe.getvalue() == ""
     assert "speeds [" in tty.getvalue() and "2/2" in tty.getvalue()
     assert tty.getvalue().endswith("\n")
+
+
+def test_receptance_of_a_declaration_equals_the_catalog_module(capsys):
+    """`fourtrack receptance DECL.toml` derives the declaration (once, into the cache) and
+    gives the catalog module's numbers: the same topology, derived twice."""
+    from fourtrack.cli import main
+    from fourtrack.derive.generate import CATALOG
+
+    args = ["--parameters", "rail_euler_paper", "--speeds", "0,50", "--frequencies",
+            "10,100,1000", "--format", "json"]
+    assert main(["receptance", str(CATALOG / "tracks" / "rail_euler.toml"), *args]) == 0
+    declared = json.loads(capsys.readouterr().out)
+    assert main(["receptance", "rail_euler", *args]) == 0
+    catalog = json.loads(capsys.readouterr().out)
+    for key in ("receptance_real", "receptance_imag"):
+        np.testing.assert_allclose(declared[key], catalog[key], rtol=1e-12, atol=0)
