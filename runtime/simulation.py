@@ -26,15 +26,16 @@ the profile by less than ``tol`` of its depth (cosine dip: spectrum ``~ u^-3``, 
 ``~ 1 / (2 pi u^2)``), or at the profile's Nyquist frequency for sampled data; a coarser
 ``f_max`` is refused.
 
-Accuracy (measured against ``tol = 1e-8``, the paper's bogie over a 2 m dip and the quarter
-car over a 20 m dip on ``slab_track``; ``tests/test_interaction.py`` asserts the bounds
-below): displacements (rail, layers, wheels) converge to about ``tol`` of their peak or
-better.  Contact forces converge more slowly, like ``sqrt(tol)``: a rigid wheel over a
-cosine dip has a force that jumps where the dip's curvature jumps, so its spectrum decays
-only like ``1 / f``; at the default ``tol = 1e-4`` the force is within about ``2e-3`` of its
-peak (5e-3 for the quarter car within a few samples of the jumps, 3e-4 elsewhere), at
-``1e-6`` within ``1.1e-4``.  The default ``1e-4`` is what an engineer reads a force to
-(0.2 %); tighter tolerances cost frequencies like ``sqrt(1 / tol) ln(1 / tol)``.
+Accuracy: displacements (rail, layers, wheels) converge to about ``tol`` of their peak or
+better; contact forces more slowly, like ``sqrt(tol)``: a rigid wheel over a cosine dip has
+a force that jumps where the dip's curvature jumps, so its spectrum decays only like
+``1 / f``.  ``tests/test_trains.py`` asserts, for the paper's bogie over a 2 m dip on
+``slab_track`` at the default ``tol = 1e-4`` against ``tol = 1e-6``: force within 3e-3 of
+its peak (2.1e-3 seen), rail within ``tol`` (5e-6 seen).  Measured once against
+``tol = 1e-8`` (not asserted): the bogie's force within 1.1e-4 at ``1e-6``; the quarter car
+over a 20 m dip within 5e-3 near the jumps and 3e-4 elsewhere at ``1e-4``.  The default
+``1e-4`` is what an engineer reads a force to (0.2 %); tighter tolerances cost frequencies
+like ``sqrt(1 / tol) ln(1 / tol)``.
 """
 
 from __future__ import annotations
@@ -646,11 +647,13 @@ def line_deflection(resp: ContactResponse, grid: Grid | None, x0: float, t0: flo
     v, pos = resp.speed, np.asarray(resp.positions, dtype=float)
     m = pos.size
     dxi = dx - v * dt
-    base = x0 - v * t0 + pos                      # xi_j at s = 0
-    s_all = np.arange(n)
+    base = x0 - v * t0 + pos                      # xi_j at s = 0, increasing with j
     # interval k: the samples with exactly k wheels behind them (xi_j < 0 for j < k)
-    k_of_s = (base[None, :] + s_all[:, None] * dxi < 0).sum(axis=1)
-    intervals = [np.nonzero(k_of_s == k)[0] for k in range(m + 1)]
+    # (counted without an (n, m) array: base is sorted, xi_j < 0 <=> base_j < -s dxi)
+    k_of_s = np.searchsorted(base, -np.arange(n) * dxi, side="left")
+    order = np.argsort(k_of_s, kind="stable")      # each interval's samples stay in order
+    bounds = np.searchsorted(k_of_s[order], np.arange(m + 2))
+    intervals = [order[bounds[k]:bounds[k + 1]] for k in range(m + 1)]
     growth = float(np.exp(np.max(-np.imag(Om)) * max(t0, t0 + (n - 1) * dt, 0.0)))
     (rU, gU), (rL, gL) = _sides(roots, res[None])
     # wheels ahead of a sample act through the upper poles, referred to the nearest of them
