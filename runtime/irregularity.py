@@ -184,17 +184,44 @@ class SampledProfile:
         return np.interp(np.asarray(x, dtype=float), grid, self.values, left=0.0, right=0.0)
 
     def spectrum(self, k: np.ndarray) -> np.ndarray:
-        """``DW(k)`` of the piecewise-linear interpolant: a sum of triangles (exact)."""
+        """``DW(k)`` of the piecewise-linear interpolant: a sum of triangles (exact).
+
+        ``sum_s dw_s exp(-i k x_s)`` times the triangle's transform.  On a uniform grid of
+        ``k`` (a time window's frequencies, shifted by a constant imaginary part or not) the
+        sum is a chirp-z transform (``scipy.signal.czt``: ``O((n_k + n_x) log)``, equal to
+        the direct sum to 1e-9 of its largest value or better, tested); elsewhere it is summed
+        directly in chunks (``O(n_k n_x)``).
+        """
         k = np.asarray(k)
         k = k.astype(complex if np.iscomplexobj(k) else float)
         tri = self.dx * np.sinc(k * self.dx / (2 * np.pi)) ** 2
+        flat_k = k.reshape(-1)
+        if flat_k.size > 64 and _uniform(flat_k):
+            return self._czt(flat_k[0], flat_k[1] - flat_k[0], flat_k.size).reshape(k.shape) * tri
         x = self.x0 + self.dx * np.arange(self.values.size)
         out = np.empty(k.shape, dtype=complex)
-        flat_k, flat_o = k.reshape(-1), out.reshape(-1)
+        flat_o = out.reshape(-1)
         for s in range(0, flat_k.size, 2048):  # chunks bound the (k, x) matrix in memory
             kk = flat_k[s:s + 2048]
             flat_o[s:s + 2048] = np.exp(-1j * kk[:, None] * x[None, :]) @ self.values
         return out * tri
+
+    def _czt(self, k0: complex, dk: float, m: int) -> np.ndarray:
+        """``sum_s dw_s exp(-i (k0 + q dk) (x0 + s dx))`` for ``q = 0 .. m-1``, real ``dk``:
+        ``exp(-i k_q x0) sum_s [dw_s exp(-i k0 s dx)] w^(q s)`` with ``w = exp(-i dk dx)``."""
+        from scipy.signal import czt  # here, not at import time (import cost)
+
+        s = np.arange(self.values.size)
+        y = self.values * np.exp(-1j * k0 * s * self.dx)
+        q = np.arange(m)
+        return czt(y, m, np.exp(-1j * dk * self.dx), 1.0) * np.exp(-1j * (k0 + q * dk) * self.x0)
+
+
+def _uniform(k: np.ndarray) -> bool:
+    """A uniform grid with a real step (the imaginary part, if any, constant)."""
+    d = np.diff(k)
+    return bool(np.all(np.abs(d - d[0]) <= 1e-9 * np.abs(d[0])) and d[0] != 0
+                and abs(d[0].imag) <= 1e-12 * abs(d[0]))
 
 
 def _header_lines(path: Path) -> int:

@@ -44,3 +44,17 @@ def test_harmonic_and_bad_input(tmp_path):
     bad.write_text("0,0\n0.1,1e-4\n0.3,0\n")
     with pytest.raises(IrregularityError, match="uniform grid"):
         SampledProfile.from_csv(bad)
+
+
+@pytest.mark.parametrize("shift", [0.0, 0.3])
+def test_sampled_spectrum_on_a_grid_equals_the_direct_sum(shift):
+    """The chirp-z route (a uniform, possibly complex-shifted grid of k) against the sum of
+    the samples' triangles written out, at 20,000 samples and 3,000 wavenumbers."""
+    rng = np.random.default_rng(5)
+    prof = SampledProfile(-3.2, 0.013, rng.standard_normal(20000) * 1e-4)
+    k = np.linspace(-20.0, 200.0, 3000) - 1j * shift
+    x = prof.x0 + prof.dx * np.arange(prof.values.size)
+    direct = ((np.exp(-1j * k[:, None] * x[None, :]) @ prof.values)
+              * prof.dx * np.sinc(k * prof.dx / (2 * np.pi)) ** 2)
+    got = prof.spectrum(k)
+    assert np.abs(got - direct).max() <= 1e-8 * np.abs(direct).max()

@@ -293,3 +293,39 @@ def test_rms_error_estimate_bounds_the_error_of_coarser_grids():
             assert np.all(err <= r.rms_error[name] + 1e-6 * ref.rms_error[name]), (n, name)
             if n == 101:
                 assert np.all(err > 1e-9 * ref.rms[name])   # the coarse grid does err
+
+
+# the realisation starts and ends abruptly (a step of about a millimetre in the rail): the
+# wheel would lift there, and says so; the comparison is made far from both ends
+@pytest.mark.filterwarnings("ignore::fourtrack.runtime.simulation.ContactLossWarning")
+def test_one_realisation_through_the_transfer_functions_equals_its_passage():
+    """Deterministic check of the stationary route: a realisation is a finite Fourier series
+    ``dw = Re sum_j c_j exp(i kappa_j x)``; its steady state through the transfer functions,
+    ``N(t) = Re sum_j c_j H(kappa_j v) exp(i kappa_j v t)``, equals the time-domain passage over
+    the sampled realisation once the start transient has died out (the car body's, 7 s),
+    to 1e-3 of the peak (7.3e-4 seen; the samples' linear interpolation differs from the series by
+    about (kappa dx)^2 / 12 = 3e-4 at the shortest wavelength)."""
+    from fourtrack.runtime.random_response import transfer_functions
+
+    track = Track.from_catalog("rail_euler", "rail_euler_paper")
+    train = Train((Vehicle.from_catalog("quarter_car_3dof", "quarter_car_3dof_paper"),))
+    sp, v, length, dx = S.builtin("german_high"), 50.0, 500.0, 0.01
+    band = (2 * np.pi / 4.0, 2 * np.pi / 1.0)
+    prof = S.realisation(sp, length, dx, seed=3, band=band)
+    # the same series, written out: the realisation's own recipe (random phases, seed 3)
+    n = int(round(length / dx))
+    dk = 2 * np.pi / (n * dx)
+    kappa = dk * np.arange(n // 2 + 1)
+    inside = (kappa >= band[0]) & (kappa <= band[1])
+    phase = np.random.default_rng(3).uniform(0, 2 * np.pi, kappa.size)
+    c = np.sqrt(2 * sp.psd(kappa[inside]) * dk) * np.exp(1j * phase[inside])
+    x = np.arange(n) * dx
+    assert np.abs(np.real(np.exp(1j * np.outer(x[:2000], kappa[inside])) @ c)
+                  - prof.values[:2000]).max() < 1e-12
+    sim = simulate(track, train, v, prof, tol=1e-3, t_start=-0.05, duration=length / v + 0.1)
+    late = (sim.time > 0.75 * length / v) & (sim.time < 0.9 * length / v)
+    t = sim.time[late][::7]
+    H = transfer_functions(track, train, v, kappa[inside] * v / (2 * np.pi)).force[:, 0]
+    steady = np.real(np.exp(1j * np.outer(t, kappa[inside] * v)) @ (c * H))
+    passage = sim.contact_force[late][::7, 0]
+    assert np.abs(passage - steady).max() < 1e-3 * np.abs(steady).max()
