@@ -3,8 +3,9 @@
 Hertz's law for two bodies of principal radii ``R_wheel`` (rolling radius) and ``R_rail``
 (transverse radius of the rail head), crossed at right angles, in the equivalent-sphere
 approximation of Johnson, K. L. (1985), *Contact Mechanics*, Cambridge University Press,
-sect. 4.2, eqs. (4.22)-(4.23) with ``R_e = sqrt(R_wheel R_rail)`` (eq. 4.29; within a few
-per cent of the exact elliptic solution for ``1/5 < R_wheel / R_rail < 5``):
+sect. 4.2, eqs. (4.22)-(4.23) with ``R_e = sqrt(R_wheel R_rail)`` (eq. 4.29; Johnson gives
+it as within a few per cent of the exact elliptic solution for ``1/5 < R_wheel / R_rail <
+5`` — his statement, not checked here):
 
     P = (4/3) E* sqrt(R_e) delta^(3/2),        E* = E / (2 (1 - nu^2))   (same material)
 

@@ -27,7 +27,8 @@ Two independent methods:
     ``Omega``, for checking and for kernels that are not rational (a foundation impedance
     supplied as a function).  Accuracy: the requested ``epsrel`` on the whole vector
     (default ``1e-10``), absolute floor ``epsabs = 1e-30`` so that the tiny receptances of
-    a track (1e-10 .. 1e-6 m/N) are resolved.
+    a track (1e-10 .. 1e-6 m/N) are resolved; against the residues it agrees to 1e-8 for
+    every catalog track, on and off the load (what the tests assert).
 
 An undamped track has poles on the real ``k`` axis; the residue path refuses it with an error
 that names the frequency and speed (give every Kelvin–Voigt layer some damping).

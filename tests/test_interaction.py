@@ -237,6 +237,8 @@ def test_exponential_window_equals_plain_window(slab, vehicle, dip):
 
 
 def test_exponential_window_needs_no_suspension_damping(slab):
+    """Smoke test on the slab track (the values are checked against a time integration of
+    the undamped quarter car in ``tests/test_time_domain.py``)."""
     # an undamped suspension never comes to rest; the exponential window does not need it to
     undamped = Train((Vehicle.from_catalog("quarter_car_3dof", "quarter_car_3dof_paper",
                                            overrides={"c1": 0.0, "c2": 0.0}),))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from scipy import integrate, signal
@@ -10,7 +12,7 @@ from fourtrack.runtime import spectra as S
 from fourtrack.runtime.contact import hertz_stiffness
 from fourtrack.runtime.irregularity import CosineDip
 from fourtrack.runtime.random_response import stationary_response
-from fourtrack.runtime.simulation import simulate
+from fourtrack.runtime.simulation import ContactLossWarning, simulate
 from fourtrack.runtime.track import Track
 from fourtrack.runtime.train import Train, Vehicle
 from fourtrack.runtime.wheel_irregularity import (
@@ -117,8 +119,11 @@ def test_realisation_has_the_spectrum_welch():
 
 
 def test_stationary_rms_equals_ensemble_of_time_domain_runs():
-    """The spectral route against an ensemble of passages over realisations (time domain,
-    exponential window, sampled profiles): the mean square of the contact force."""
+    """The spectral route against an ensemble of 64 passages over realisations (time domain,
+    exponential window, sampled profiles): the mean square of the contact force within 3 %
+    (1.5 % seen, standard error 1.4 %).  The samples are 2 cm apart: their linear
+    interpolation smooths a 1 m wavelength's power by sinc^4 = 0.997 (at 10 cm it is 0.94,
+    the -5 % an earlier, coarser version of this test saw)."""
     track = Track.from_catalog("rail_euler", "rail_euler_paper")
     train = Train((Vehicle.from_catalog("quarter_car_3dof", "quarter_car_3dof_paper"),))
     sp, v = S.builtin("german_high"), 50.0
@@ -126,17 +131,21 @@ def test_stationary_rms_equals_ensemble_of_time_domain_runs():
     spectral = stationary_response(track, train, v, sp, band=band)
     assert spectral.rms_error["contact_force"][0] < 1e-3 * spectral.rms["contact_force"][0]
     ms = []
-    length = 150.0
-    for seed in range(8):
-        prof = S.realisation(sp, length, 0.1, seed=seed, band=band)
-        sim = simulate(track, train, v, prof, tol=1e-3, t_start=-0.05, duration=length / v + 0.1)
+    length = 300.0
+    for seed in range(64):
+        prof = S.realisation(sp, length, 0.02, seed=seed, band=band)
+        with warnings.catch_warnings():
+            # the realisations start and end with a step: the wheel would lift there
+            warnings.simplefilter("ignore", ContactLossWarning)
+            sim = simulate(track, train, v, prof, tol=1e-3, t_start=-0.05,
+                           duration=length / v + 0.1)
         steady = (sim.time > 0.3 * length / v) & (sim.time < 0.9 * length / v)
         ms.append(np.mean(sim.contact_force[steady, 0] ** 2))
     ms = np.array(ms)
     ref = spectral.rms["contact_force"][0] ** 2
     # sampling error of the ensemble mean, from its own scatter: 4 standard errors
     assert abs(ms.mean() - ref) < 4 * ms.std(ddof=1) / np.sqrt(ms.size)
-    assert abs(ms.mean() - ref) < 0.15 * ref
+    assert abs(ms.mean() - ref) < 0.03 * ref
 
 
 def test_band_levels_add_up_to_the_rms():
@@ -233,6 +242,10 @@ def test_wheel_flat_profile_and_harmonics():
 
 
 def test_wheel_flat_adds_to_a_rail_dip():
+    """Composition (``simulate`` adds the flat's periodic part itself, so the sum is partly by
+    construction: a smoke test of the bookkeeping); the fixed point and snapshot of the flat
+    are checked against the track matrix at the contact below, and the flat's values against
+    the rail route in ``test_flat_on_a_quarter_car_equals_its_periodic_rail_profile``."""
     track = Track.from_catalog("slab_track", "slab_track_paper")
     train = Train((Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper"),))
     dip = CosineDip(-1.0, 2.0, 1e-3)

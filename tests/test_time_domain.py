@@ -78,18 +78,21 @@ def stiff_track():
                               {"k_support": 1e15, "c_support": 1e8})
 
 
-@pytest.mark.parametrize("model, preset, dip", [
-    ("quarter_car_3dof", "quarter_car_3dof_paper", CosineDip(-10.0, 20.0, 1e-3)),
-    ("bogie_5dof", "bogie_5dof_paper", CosineDip(-1.0, 2.0, 1e-3)),
+@pytest.mark.parametrize("model, preset, dip, overrides", [
+    ("quarter_car_3dof", "quarter_car_3dof_paper", CosineDip(-10.0, 20.0, 1e-3), {}),
+    ("bogie_5dof", "bogie_5dof_paper", CosineDip(-1.0, 2.0, 1e-3), {}),
+    # an undamped suspension never comes to rest: the exponential window does not need it to
+    ("quarter_car_3dof", "quarter_car_3dof_paper", CosineDip(-10.0, 20.0, 1e-3),
+     {"c1": 0.0, "c2": 0.0}),
 ])
-def test_fourier_passage_equals_time_integration(stiff_track, model, preset, dip):
+def test_fourier_passage_equals_time_integration(stiff_track, model, preset, dip, overrides):
     """The contact forces of both routes agree to 3e-3 of the peak at the default tolerance
     (1.7e-3 and 1.9e-3 seen), 50 samples or more away from the instants where the dip's
     curvature jumps.  On a rigid track the force jumps there (the wheel's acceleration
     does), which a truncated Fourier series can only ring around (Gibbs); finer grids also
     resolve the stiff track's own resonance with the wheel (27 kHz), which the rigid-track
     integration does not have, so the comparison is made at the default grid only."""
-    vehicle = Vehicle.from_catalog(model, preset)
+    vehicle = Vehicle.from_catalog(model, preset, overrides=overrides)
     sim = simulate(stiff_track, Train((vehicle,)), V, dip)
     step = max(1, sim.time.size // 2000)
     t, fourier = sim.time[::step], sim.contact_force[::step]
@@ -100,5 +103,6 @@ def test_fourier_passage_equals_time_integration(stiff_track, model, preset, dip
     assert away.sum() > 0.4 * t.size
     assert np.abs(fourier - ode)[away].max() < 3e-3 * peak
     # and the check can fail: a 1 % error in the wheelset's mass is seen
-    heavier = Vehicle.from_catalog(model, preset, overrides={"m_w": 1.01 * vehicle.params["m_w"]})
+    heavier = Vehicle.from_catalog(model, preset,
+                                   overrides={**overrides, "m_w": 1.01 * vehicle.params["m_w"]})
     assert np.abs(ode_contact_forces(heavier, dip, t) - ode)[away].max() > 3e-3 * peak
