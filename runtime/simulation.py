@@ -469,9 +469,8 @@ def deflection(resp: ContactResponse, grid: Grid, x: np.ndarray, t: np.ndarray,
     x, t = x.reshape(-1), t.reshape(-1)
     out = np.zeros(x.size)
     Om = resp.Omega
-    coef = _weighted_forces(resp, grid)                          # (n_Omega, m)
-    keep = np.abs(coef).max(axis=1) > 1e-14 * np.abs(coef).max()
-    coef, Om = coef[keep], Om[keep]
+    keep, coef = _weighted_forces(resp, grid)                   # (n_kept, m)
+    Om = Om[keep]
     roots = resp.poles.roots[keep]
     res = resp.poles.residues[layer][keep]
     v = resp.speed
@@ -599,13 +598,21 @@ def steady_state(track: Track, train: Train, v: float, irregularity: Harmonic, p
     return sim
 
 
-def _weighted_forces(resp: ContactResponse, grid: Grid) -> np.ndarray:
-    """``N_j(Omega_q)`` times the weights of the inverse real FFT on the grid, (n_Omega, m)."""
-    weight = np.full(resp.Omega.size, 2.0)
-    weight[0] = 1.0
-    if grid.n % 2 == 0:
-        weight[-1] = 1.0
-    return resp.force * (weight / grid.duration)[:, None]
+def _weighted_forces(resp: ContactResponse, grid: Grid | None,
+                     weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The frequencies that matter and their ``N_j(Omega_q)`` times the weights of the
+    inverse real FFT on the grid (or ``weights``): ``(keep (n_Omega,), coef (n_kept, m))``.
+
+    Frequencies whose weighted forces are all below 1e-14 of the largest are left out; only
+    the kept rows are copied (a long train's spectra are the largest arrays of a study)."""
+    if weights is None:
+        weights = np.full(resp.Omega.size, 2.0 / grid.duration)
+        weights[0] = 1.0 / grid.duration
+        if grid.n % 2 == 0:
+            weights[-1] = 1.0 / grid.duration
+    mag = np.abs(resp.force).max(axis=1) * np.abs(weights)
+    keep = mag > 1e-14 * mag.max() if mag.max() > 0 else np.zeros(mag.size, bool)
+    return keep, resp.force[keep] * weights[keep, None]
 
 
 def line_deflection(resp: ContactResponse, grid: Grid | None, x0: float, t0: float, dx: float,
@@ -626,23 +633,21 @@ def line_deflection(resp: ContactResponse, grid: Grid | None, x0: float, t0: flo
     matrix product ``(blocks x terms) @ (terms x B)``; offsets run away from the reference
     wheel, where the wave factors decay.
 
-    With ``atol > 0`` (m) the smallest terms of each (interval, side) are dropped as long as
-    the sum of their magnitudes (times the window's largest restoring factor), a bound on the
-    error since every ``|exp(i r xi)| <= 1`` on its side, stays below ``atol / 2``; otherwise
-    terms below ``1e-16`` of the largest.
+    With ``atol > 0`` (m) the smallest terms of each side are dropped as long as the sum of
+    their largest magnitudes over the intervals (times the window's largest restoring
+    factor), a bound on the error since every ``|exp(i r xi)| <= 1`` on its side, stays
+    below ``atol / 2``; otherwise terms below ``1e-16`` of the largest.
 
     ``weights`` replaces the inverse-FFT weights of ``grid``: ``1`` for a Fourier series
     ``Re sum_q N_q G exp(i Omega_q t)`` (periodic steady states).
     """
     from .coupling import _sides
 
-    coef = _weighted_forces(resp, grid) if weights is None else resp.force * weights[:, None]
     out = np.zeros(n)
-    if not np.any(coef) or n == 0:
+    keep, coef = _weighted_forces(resp, grid, weights)
+    if not keep.any() or n == 0:
         return out
-    Om = resp.Omega
-    keep = np.abs(coef).max(axis=1) > 1e-14 * np.abs(coef).max()
-    coef, Om = coef[keep], Om[keep]
+    Om = resp.Omega[keep]
     roots, res = resp.poles.roots[keep], resp.poles.residues[layer][keep]
     v, pos = resp.speed, np.asarray(resp.positions, dtype=float)
     m = pos.size
