@@ -96,6 +96,7 @@ def common_time(scenario: Scenario) -> dict:
     grids = [choose_grid(train, v, irr, o.tolerance, o.f_max, hi - lo, lo)
              for v in scenario.speeds]
     f_top = max(g.n / (2 * g.duration) for g in grids)
+    period = max(g.duration for g in grids)
     if o.time_range is not None:
         source = f"(time_range = [{lo:g}, {hi:g}] s)"
     elif o.points and (max(o.points) > irr.extent[1] or min(o.points) < irr.extent[0]):
@@ -106,10 +107,10 @@ def common_time(scenario: Scenario) -> dict:
     n_snap = len(o.snapshot_times) * len(o.snapshot_x)
     for v, grid in zip(scenario.speeds, grids, strict=True):
         # the grid simulate() will use at this speed: the common f_max over the window
-        grid = choose_grid(train, v, irr, o.tolerance, f_top, hi - lo, lo)
+        grid = choose_grid(train, v, irr, o.tolerance, f_top, hi - lo, lo, period=period)
         check_passage(scenario.track, train, grid, o.tolerance, len(o.points), n_snap, source,
                       f"{scenario.source}: the passage at v = {v:g} m/s")
-    return {"t_start": lo, "duration": hi - lo, "f_max": f_top}
+    return {"t_start": lo, "duration": hi - lo, "f_max": f_top, "period": period}
 
 
 def output_window(scenario: Scenario) -> tuple[float, float]:

@@ -58,20 +58,53 @@ def _sides(roots: np.ndarray, residues: np.ndarray):
 
 
 def _waves(r: np.ndarray, xi: np.ndarray) -> np.ndarray:
-    """``exp(i k_r xi)``, shape ``(n, len(xi), p)``."""
-    return np.exp(1j * r[:, None, :] * np.asarray(xi, dtype=float)[None, :, None])
+    """``exp(i k_r xi)`` for ``r`` of shape ``(p, c)`` (frequency last): ``(len(xi), p, c)``."""
+    return np.exp(1j * r[None] * np.asarray(xi, dtype=float)[:, None, None])
 
 
 def _intra(upper, lower, l: np.ndarray) -> np.ndarray:
-    """``G_layer(l_j - l_i)`` within one vehicle, ``(L, n, nw, nw)``."""
+    """``G_layer(l_j - l_i)`` within one vehicle, ``(L, nw, nw, c)`` (frequency last)."""
     xi = l[None, :] - l[:, None]
     (rU, gU), (rL, gL) = upper, lower
-    out = np.empty(gU.shape[:2] + xi.shape, dtype=complex)
+    out = np.empty((gU.shape[0],) + xi.shape + (gU.shape[-1],), dtype=complex)
     for i in range(l.size):
         for j in range(l.size):
             r, g = (rU, gU) if xi[i, j] >= 0 else (rL, gL)
-            out[:, :, i, j] = (g * np.exp(1j * r * xi[i, j])).sum(axis=-1)
+            out[:, i, j] = (g * np.exp(1j * r * xi[i, j])).sum(axis=1)
     return out
+
+
+def _mm(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Matrix products of small matrices stored frequency last: ``(..., i, k, c) @ (..., k,
+    j, c) -> (..., i, j, c)``.  Elementwise over long contiguous frequency rows, which numpy
+    does several times faster than a stack of tiny BLAS products."""
+    out = a[..., :, 0, None, :] * b[..., None, 0, :, :]
+    for k in range(1, a.shape[-2]):
+        out += a[..., :, k, None, :] * b[..., None, k, :, :]
+    return out
+
+
+def _lin_solve(M: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``M^-1 B`` for small systems stored frequency last, ``(n, n, c)`` and ``(n, q, c)``:
+    Gaussian elimination with partial pivoting, vectorised over the frequencies (a batched
+    LAPACK call per tiny matrix costs several times more)."""
+    M, B = M.copy(), B.copy()
+    n, c = M.shape[0], M.shape[-1]
+    cols = np.arange(c)
+    for k in range(n):
+        piv = k + np.argmax(np.abs(M[k:, k]), axis=0)
+        if np.any(piv != k):
+            row_M, row_B = M[k].copy(), B[k].copy()
+            M[k], B[k] = M[piv, :, cols].T, B[piv, :, cols].T
+            M[piv, :, cols], B[piv, :, cols] = row_M.T, row_B.T
+        f = M[k + 1:, k] / M[k, k]
+        M[k + 1:, k + 1:] -= f[:, None] * M[k, None, k + 1:]
+        B[k + 1:] -= f[:, None] * B[k, None]
+    X = np.empty_like(B)
+    for k in range(n - 1, -1, -1):
+        acc = B[k] - (M[k, k + 1:, None] * X[k + 1:]).sum(axis=0) if k + 1 < n else B[k]
+        X[k] = acc / M[k, k]
+    return X
 
 
 def solve(roots: np.ndarray, residues: np.ndarray, positions: np.ndarray, vehicles,
@@ -122,10 +155,16 @@ def solve(roots: np.ndarray, residues: np.ndarray, positions: np.ndarray, vehicl
 
 
 def _solve_chunk(roots, residues, positions, vehicles, impedance, e):
-    """The sweep (module docstring) on one chunk of frequencies; ``e`` its excitation."""
-    upper, lower = _sides(roots, residues)
-    (rU, gU), (rL, gL) = upper, lower
-    n, pU, pL = roots.shape[0], rU.shape[1], rL.shape[1]
+    """The sweep (module docstring) on one chunk of frequencies; ``e`` its excitation.
+
+    Inside, every small matrix is stored with the frequency last (``(rows, cols, c)``), so
+    that products and solves run over long contiguous rows (:func:`_mm`, :func:`_lin_solve`).
+    """
+    (rU, gU), (rL, gL) = [(np.ascontiguousarray(r.T), np.ascontiguousarray(g.transpose(0, 2, 1)))
+                          for r, g in _sides(roots, residues)]
+    upper, lower = (rU, gU), (rL, gL)
+    c, pU, pL = roots.shape[0], rU.shape[0], rL.shape[0]
+    e = np.ascontiguousarray(e.T)                                   # (m, c)
     nV = len(vehicles)
     first = [positions[s][0] for s, _ in vehicles]
     last = [positions[s][-1] for s, _ in vehicles]
@@ -138,13 +177,17 @@ def _solve_chunk(roots, residues, positions, vehicles, impedance, e):
         l = positions[s]
         geometry = (key, tuple(np.round(l - l[0], 9)))
         if geometry not in own:
-            K = impedance(key)
-            A = _intra(upper, lower, l)                             # (L, n, nw, nw)
-            # N = F (e + waves) within the vehicle: F = -K (I + A_0 K)^-1 (eq. 42)
-            F = -K @ np.linalg.inv(np.eye(l.size) + A[0] @ K)
-            P = gU[:, :, None, :] * _waves(rU, l[-1] - l)[None]    # (L, n, nw, pU)
-            Q = gL[:, :, None, :] * _waves(rL, l[0] - l)[None]     # (L, n, nw, pL)
-            own[geometry] = (A, F, P, Q, F @ P[0], F @ Q[0])
+            K = np.ascontiguousarray(np.moveaxis(impedance(key), 0, -1))   # (nw, nw, c)
+            A = _intra(upper, lower, l)                                    # (L, nw, nw, c)
+            # N = F (e + waves) within the vehicle: F = -K (I + A_0 K)^-1 (eq. 42), i.e.
+            # F^T = (I + A_0 K)^-T (-K^T)
+            M = _mm(A[0], K)
+            M[np.arange(l.size), np.arange(l.size)] += 1.0
+            F = np.ascontiguousarray(
+                _lin_solve(M.transpose(1, 0, 2), -K.transpose(1, 0, 2)).transpose(1, 0, 2))
+            P = gU[:, None] * _waves(rU, l[-1] - l)[None]                  # (L, nw, pU, c)
+            Q = gL[:, None] * _waves(rL, l[0] - l)[None]                   # (L, nw, pL, c)
+            own[geometry] = (A, F, P, Q, _mm(F, P[0]), _mm(F, Q[0]))
         return own[geometry]
 
     def step(V: int, ahead: bool):
@@ -159,7 +202,8 @@ def _solve_chunk(roots, residues, positions, vehicles, impedance, e):
             r = rL if ahead else rU
             # translation of the wave amplitudes to the neighbour, and the vehicle's own
             # wheels' contributions to them
-            steps[key] = (np.exp(1j * r * (own_ref - ref)), _waves(r, xi).swapaxes(1, 2))
+            steps[key] = (np.exp(1j * r * (own_ref - ref)),
+                          np.ascontiguousarray(_waves(r, xi).transpose(1, 0, 2)))
         return steps[key]
 
     # Front to back: b_V = beta_V + Gamma_V a_{V-1} and N_V = nu_V + Z_V a_V, kept side by
@@ -168,45 +212,47 @@ def _solve_chunk(roots, residues, positions, vehicles, impedance, e):
     #   => (I - X Gamma R) [nu | Z] = [F e | F P] + X [beta | Gamma D]
     #   b_{V+1} = dL b_V + S N_V
     #   => Psi_{V+1} = dL [beta | Gamma D] + (dL Gamma R + S) [nu | Z]
-    Psi = np.zeros((n, pL, 1 + pU), dtype=complex)
+    Psi = np.zeros((pL, 1 + pU, c), dtype=complex)
     saved = []
     for V in range(nV):
         s, _ = vehicles[V]
         A, F, P, Q, FP, X = vehicle(V)
-        Y = np.concatenate([F @ e[:, s, None], FP], axis=-1)
+        Y = np.concatenate([_mm(F, e[s, None]), FP], axis=1)
         if V:
             D, R = step(V, ahead=False)
             PsiD = Psi.copy()
-            PsiD[..., 1:] *= D[:, None, :]
-            GR = Psi[..., 1:] @ R
-            Y = np.linalg.solve(np.eye(F.shape[-1]) - X @ GR, Y + X @ PsiD)
+            PsiD[:, 1:] *= D[None]
+            GR = _mm(Psi[:, 1:], R)
+            M = -_mm(X, GR)
+            M[np.arange(F.shape[0]), np.arange(F.shape[0])] += 1.0
+            Y = _lin_solve(M, Y + _mm(X, PsiD))
         else:
             D = R = None
         saved.append((Psi, Y, D, R))
         if V + 1 < nV:
             dL, S = step(V, ahead=True)
-            dL = dL[..., None]
-            Psi = dL * PsiD + (dL * GR + S) @ Y if V else S @ Y
+            dL = dL[:, None]
+            Psi = dL * PsiD + _mm(dL * GR + S, Y) if V else _mm(S, Y)
     # back to front: a_last = 0, a_{V-1} = D_V a_V + R_V N_V
     m = positions.size
     L = residues.shape[0]
-    wheel = np.empty((n, m), dtype=complex)
-    force = np.empty((n, m), dtype=complex)
-    under = np.empty((n, L, m), dtype=complex)
-    a = np.zeros((n, pU, 1), dtype=complex)
+    wheel = np.empty((m, c), dtype=complex)
+    force = np.empty((m, c), dtype=complex)
+    under = np.empty((L, m, c), dtype=complex)
+    a = np.zeros((pU, 1, c), dtype=complex)
     for V in range(nV - 1, -1, -1):
         s, _ = vehicles[V]
         A, F, P, Q, FP, X = vehicle(V)
         Psi, Y, D, R = saved[V]
-        N = Y[..., :1] + Y[..., 1:] @ a
+        N = Y[:, :1] + _mm(Y[:, 1:], a)
         if V:
-            a_prev = D[..., None] * a + R @ N
-            b = Psi[..., :1] + Psi[..., 1:] @ a_prev
+            a_prev = D[:, None] * a + _mm(R, N)
+            b = Psi[:, :1] + _mm(Psi[:, 1:], a_prev)
         else:
-            a_prev, b = None, Psi[..., :1]
-        u = A @ N[None] + P @ a[None] + Q @ b[None]                 # (L, n, nw, 1)
-        force[:, s] = N[..., 0]
-        under[:, :, s] = np.moveaxis(u[..., 0], 0, 1)
-        wheel[:, s] = u[0, ..., 0] + e[:, s]
+            a_prev, b = None, Psi[:, :1]
+        u = _mm(A, N[None]) + _mm(P, a[None]) + _mm(Q, b[None])       # (L, nw, 1, c)
+        force[s] = N[:, 0]
+        under[:, s] = u[:, :, 0]
+        wheel[s] = u[0, :, 0] + e[s]
         a = a_prev
-    return wheel, force, under
+    return wheel.T, force.T, under.transpose(2, 0, 1)

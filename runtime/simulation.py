@@ -12,14 +12,25 @@ back to time by an inverse real FFT over a window of length ``T`` from ``t0``.  
     damping of the vehicle (undamped suspensions too).  Only the output window
     ``[t0, t0 + T_out]`` is returned: there the restoring factor amplifies the frequency
     truncation error by at most ``exp(eps T_out) = e^2``, which the grid compensates
-    (``eps = 2 / T_out``, ``T = ln(2 / tol) / eps``, ``f_max`` times ``e``).  Shifting
+    (``eps = 2 / T_out``, ``T = ln(2 / tol) / eps``, ``f_max`` times ``e``).  The period
+    is shorter when the vehicles are damped: after the last wheel leaves the irregularity
+    (at ``t_last``) the response decays by itself, at least like ``exp(-sigma (t -
+    t_last))`` with ``sigma`` the decay rate of the least damped vehicle mode (wheels held;
+    on the track the car body's tail was measured to decay slightly faster), so ``T`` with
+    ``(sigma + eps) T = ln(2 / tol) + sigma (t_last - t0)`` (at least ``T_out``) keeps the
+    wrap-around below ``tol / 2`` of the peak: 21 s instead of 55 s for 32 cars, and the
+    period grows like ``T_out`` plus a constant instead of ``5 T_out``.  Tested: four cars,
+    this period against the window's alone, 6e-8 of the peak (a period that assumes the
+    response dies within 20 ms is seen, 1.5e-2).  Shifting
     ``Omega`` adds damping to every mass term of track and vehicle (``omega -> omega - i
     eps``), so the poles in ``k`` move away from the real axis, never across it.
 ``plain``
     Real frequencies; the window covers the passage plus ``ln(1/tol) / sigma``, ``sigma``
     the decay rate of the least damped vehicle mode (wheels held), so that the response has
     decayed before it wraps around; undamped vehicles and short windows are refused.  It is
-    kept as the independent check of the exponential window (they agree to ``tol``, tested).
+    kept as the independent check of the exponential window (they agree to ``tol``, tested;
+    forces on a band wide enough that the Gibbs ringing near curvature jumps, which the
+    exponential window amplifies up to ``e^2``, stays below it).
 
 Both truncate in frequency where the discarded tail of the irregularity's spectrum changes
 the profile by less than ``tol`` of its depth (cosine dip: spectrum ``~ u^-3``, tail
@@ -173,7 +184,7 @@ AMPLIFICATION = np.e**2
 def choose_grid(train: Train, v: float, irregularity, tol: float = DEFAULT_TOL,
                 f_max: float | None = None, duration: float | None = None,
                 t_start: float | None = None, window: str = "exponential",
-                margin: float = 10.0) -> Grid:
+                margin: float = 10.0, period: float | None = None) -> Grid:
     """The time window and frequency grid that resolve the passage to ``tol``.
 
     ``window = "exponential"``: ``t_start`` and ``duration`` (s) set the output window,
@@ -181,7 +192,8 @@ def choose_grid(train: Train, v: float, irregularity, tol: float = DEFAULT_TOL,
     from a little before that instant until the last wheel is ``margin`` (m) past it.
     ``window = "plain"``: the FFT window itself, which must let the slowest vehicle mode
     decay to ``tol``.  ``f_max`` (Hz) may be given; an insufficient value is refused with
-    the value required.
+    the value required.  ``period`` (s; exponential window) is a least FFT period: passages
+    at several speeds share one grid (the longest period any of them needs).
     """
     x_a, x_b = irregularity.extent
     positions = train.wheel_positions
@@ -209,6 +221,16 @@ def choose_grid(train: Train, v: float, irregularity, tol: float = DEFAULT_TOL,
             raise WindowError(f"duration = {T_out!r} s must be > 0")
         eps = np.log(AMPLIFICATION) / T_out
         T = np.log(2 / tol) / eps
+        sigma, _ = train.slowest_decay()
+        if sigma > 0:
+            # after the last wheel leaves the irregularity the response also decays by
+            # itself, at least like exp(-sigma (t - last)): the wrap-around of x(t + T)
+            # into t >= t0 is then below exp(-eps T - sigma (t0 + T - last)) of the peak
+            # (and a little longer than the output window, which must fit in the period)
+            T = max(T_out + 2 / f_top,
+                    min(T, (np.log(2 / tol) + sigma * (last - t0)) / (sigma + eps)))
+        if period is not None:
+            T = max(T, float(period))
         n = next_fast_len(int(np.ceil(2 * f_top * T)) + 2)
         dt = T / n
         return Grid(t0=t0, dt=dt, n=n, decay=eps, n_out=int(np.floor(T_out / dt)) + 1)
@@ -368,13 +390,16 @@ def simulate(track: Track, train: Train, v: float, irregularity, points=(),
              duration: float | None = None,
              t_start: float | None = None, g: float = 9.81,
              point_margin: float = 10.0, snapshot_times=(), snapshot_x=(),
-             window: str = "exponential", wheel_irregularities: dict | None = None
-             ) -> Simulation:
+             window: str = "exponential", wheel_irregularities: dict | None = None,
+             period: float | None = None) -> Simulation:
     """Passage of ``train`` at ``v`` over ``irregularity``: all time histories.
 
     Fixed-point histories ``w(x_p, t)`` (while the train is within ``point_margin`` m of the
     point) and snapshots of every layer at ``snapshot_times`` along ``snapshot_x`` are direct
     sums over frequencies of the moving-frame Green's function (:func:`line_deflection`).
+
+    ``tol``, ``f_max``, ``duration``, ``t_start``, ``window`` and ``period`` choose the time
+    grid (:func:`choose_grid`).
 
     ``wheel_irregularities`` (``{wheel index: WheelFlat | PolygonalWheel}``) adds the periodic
     steady state they cause (:func:`~fourtrack.runtime.wheel_irregularity.periodic_response`)
@@ -388,9 +413,11 @@ def simulate(track: Track, train: Train, v: float, irregularity, points=(),
                                     "state; use steady_state(track, train, v, harmonic)")
     checks.instance("simulate", "irregularity", irregularity, CosineDip | SampledProfile,
                     "a CosineDip or a SampledProfile")
-    grid = choose_grid(train, v, irregularity, tol, f_max, duration, t_start, window)
+    grid = choose_grid(train, v, irregularity, tol, f_max, duration, t_start, window,
+                       period=period)
     # put t = 0 (the leading wheel at x = 0) on a sample, so that passages line up with it
-    grid = replace(grid, t0=np.floor(grid.t0 / grid.dt) * grid.dt)
+    # (a t_start already on a sample stays there despite rounding in t0 / dt)
+    grid = replace(grid, t0=np.floor(grid.t0 / grid.dt + 1e-9) * grid.dt)
     points = np.atleast_1d(np.asarray(points, dtype=float))
     st = np.atleast_1d(np.asarray(snapshot_times, dtype=float))
     sx = np.atleast_1d(np.asarray(snapshot_x, dtype=float))

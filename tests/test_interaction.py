@@ -206,19 +206,30 @@ def test_contact_spring_user_vehicle(slab, tmp_path):
     assert np.abs(forces[1e8][high]).max() < np.abs(ref[high]).max()
 
 
-@pytest.mark.parametrize("vehicle, dip", [
-    ("bogie_5dof", CosineDip(-1.0, 2.0, 1e-3)),
-    ("quarter_car_3dof", CosineDip(-10.0, 20.0, 1e-3)),
+@pytest.mark.parametrize("vehicle, dip, widen", [
+    ("bogie_5dof", CosineDip(-1.0, 2.0, 1e-3), 1),
+    ("quarter_car_3dof", CosineDip(-10.0, 20.0, 1e-3), 4),
 ])
-def test_exponential_window_equals_plain_window(slab, vehicle, dip):
+def test_exponential_window_equals_plain_window(slab, vehicle, dip, widen):
     """Two windows, one answer: the exponential window (short, shifted frequencies) against
     the plain one (real frequencies, long enough for the vehicle to come to rest), on the
-    same time samples."""
+    same time samples.
+
+    Both cut the spectrum at the same frequency, but the exponential window cuts that of
+    ``x(t) exp(-eps t)`` and multiplies back: the Gibbs ringing of the forces near the
+    dip's curvature jumps (what makes forces converge like ``sqrt(tol)``) comes out up to
+    ``e^2`` larger, and at the default band its phase at the samples decides whether the
+    difference is 0.7 or 1.6 ``tol`` for the quarter car's 20 m dip (the bogie's short dip
+    has a wide band already: 5e-7).  So that band is four times the default: what is
+    compared is the windows' wrap-around, not the band's truncation (tested in
+    ``tests/test_trains.py``)."""
     from fourtrack.runtime.simulation import next_fast_len
 
     tol = 1e-5
     train = Train((one(vehicle, f"{vehicle}_paper"),))
-    e = simulate(slab, train, V, dip, points=[0.0], tol=tol)
+    default = choose_grid(train, V, dip, tol)
+    band = widen * default.n / (2 * default.duration)
+    e = simulate(slab, train, V, dip, points=[0.0], tol=tol, f_max=band)
     assert e.grid.decay > 0 and e.grid.n_time < e.grid.n
     need = choose_grid(train, V, dip, tol, window="plain")
     m = next_fast_len(int(np.ceil(need.duration / e.grid.dt)))

@@ -114,6 +114,38 @@ def test_default_tolerance_delivers_the_stated_accuracy():
     assert np.abs(coarse.contact_force[pick] - force).max() > 3e-3 * np.abs(force).max()
 
 
+
+def test_period_shortened_by_the_vehicles_own_decay():
+    """The exponential window's period counts on the response decaying by itself after the
+    last wheel leaves the irregularity (rate >= the least damped vehicle mode's): four cars,
+    the chosen period against the period of the window alone, on the same samples and band
+    (so only the wrap-around differs); within tol / 2 of the peak, and a period that counts
+    on a far faster decay is seen."""
+    from dataclasses import replace
+
+    from fourtrack.runtime.simulation import choose_grid, irregularity_spectrum, next_fast_len
+
+    track = Track.from_catalog("slab_track", "slab_track_paper")
+    train = Train(tuple(Vehicle.from_catalog("car_10dof", "car_10dof_paper_table3", 26.4 * i)
+                        for i in range(4)))
+    dip = CosineDip(1.0, 2.0, 1e-3)
+    grid = choose_grid(train, V, dip)
+    T_out = grid.n_out * grid.dt
+    window_only = np.log(2 / DEFAULT_TOL) / grid.decay
+    assert grid.duration < 0.8 * window_only           # what the vehicles' decay buys
+
+    def forces(n):
+        g = replace(grid, n=n)
+        resp = contact_response(track, train, V, g.Omega, irregularity_spectrum(dip, g.Omega, V))
+        return g.to_time(resp.force)
+
+    ref = forces(next_fast_len(int(window_only / grid.dt)))
+    peak = np.abs(ref).max()
+    assert np.abs(forces(grid.n) - ref).max() < 0.5 * DEFAULT_TOL * peak
+    # a period that assumes the response dies out within 20 ms of the last wheel's passage
+    short = next_fast_len(int((T_out + 0.02) / grid.dt))
+    assert np.abs(forces(short) - ref).max() > 0.5 * DEFAULT_TOL * peak
+
 MEASURE = textwrap.dedent("""
     import json, resource, sys
     from fourtrack.runtime.irregularity import CosineDip
@@ -156,7 +188,7 @@ LIMITED = textwrap.dedent("""
 
 @pytest.mark.parametrize("edit, driver", [
     ("points = [1.0e6]", "to cover the fixed points at x = 1e+06"),
-    ("points = [0.0]\ntime_range = [-100.0, 100.0]", "time_range = [-100, 100] s"),
+    ("points = [0.0]\ntime_range = [-1000.0, 1000.0]", "time_range = [-1000, 1000] s"),
     ("points = [0.0]\ntolerance = 1.0e-12", "tolerance 1e-12"),
 ])
 def test_huge_studies_are_refused_before_allocating(tmp_path, edit, driver):
@@ -202,3 +234,19 @@ def test_track_and_vehicle_equations_hold_for_a_train():
         rhs = np.zeros_like(lhs)
         rhs[:, veh.n_free:] = -resp.force[:, s]
         assert np.abs(lhs - rhs).max() <= 1e-9 * np.abs(resp.force).max()
+
+
+def test_small_solves_pivot():
+    """The sweep's vectorised small solves against LAPACK, on matrices that need row swaps
+    (zeros on the diagonal) and on random ones."""
+    from fourtrack.runtime.coupling import _lin_solve, _mm
+
+    rng = np.random.default_rng(1)
+    M = rng.normal(size=(64, 5, 5)) + 1j * rng.normal(size=(64, 5, 5))
+    M[:32, np.arange(5), np.arange(5)] = 0.0
+    B = rng.normal(size=(64, 5, 3)) + 1j * rng.normal(size=(64, 5, 3))
+    X = _lin_solve(np.moveaxis(M, 0, -1).copy(), np.moveaxis(B, 0, -1).copy())
+    np.testing.assert_allclose(np.moveaxis(X, -1, 0), np.linalg.solve(M, B), rtol=0,
+                               atol=1e-10 * np.abs(np.linalg.solve(M, B)).max())
+    np.testing.assert_allclose(np.moveaxis(_mm(np.moveaxis(M, 0, -1), np.moveaxis(B, 0, -1)),
+                                           -1, 0), M @ B, rtol=1e-13, atol=1e-13)
