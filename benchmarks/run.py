@@ -209,7 +209,8 @@ from fourtrack.runtime.track import Track
 from fourtrack.runtime.train import Train, Vehicle
 cars, spacing, tol, point, method = (int(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3]),
                                      sys.argv[4] == "1", sys.argv[5])
-over = {} if spacing == 26.4 else {"L": 5.0, "a": 0.9}   # a 4-axle wagon: pivots 10 m, 1.8 m
+# a 4-axle wagon: pivots 10 m apart, wheelbase 1.8 m, the pitch inertia of a 15 m body
+over = {} if spacing == 26.4 else {"L": 5.0, "a": 0.9, "I_c": 20300.0 * 15.0**2 / 12}
 track = Track.from_catalog("slab_track", "slab_track_paper")
 train = Train(tuple(Vehicle.from_catalog("car_10dof", "car_10dof_paper_table3", spacing * i,
                                          overrides=over) for i in range(cars)))
@@ -282,7 +283,7 @@ def bench_trains(quick: bool) -> None:
     if not quick:
         r = train_run(100, 1e-4, spacing=15.0)
         row("fourtrack-train-400-wheelsets-freight", [r["time"]], r["n"] // 2 + 1,
-            note=f"100 wagons 15 m apart; peak {r['peak'] / 2**30:.2f} GiB, estimate "
+            note=f"100 wagons 15 m apart (pivots 10 m, I_c of a 15 m body); peak {r['peak'] / 2**30:.2f} GiB, estimate "
                  f"{r['estimate'] / 2**30:.2f} GiB, {r['status']}")
 
 

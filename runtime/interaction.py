@@ -46,6 +46,8 @@ class ContactResponse:
         Contact forces, positive downward on the rail (N per unit).
     layers : ndarray (n_Omega, n_layers, m)
         Every layer under the contacts (m per unit); ``layers[:, 0]`` is :attr:`rail`.
+        (``wheel`` and ``layers`` are None in a :class:`~fourtrack.runtime.simulation.
+        Simulation`'s copy, which keeps only what the field sums need.)
     dw, wheel_excitation
         The inputs: the rail irregularity's transform under the leading wheel ``(n_Omega,)``
         and the irregularities carried by the wheels ``(n_Omega, m)`` (either may be None).
@@ -54,9 +56,9 @@ class ContactResponse:
     Omega: np.ndarray
     speed: float
     positions: np.ndarray
-    wheel: np.ndarray
+    wheel: np.ndarray | None
     force: np.ndarray
-    layers: np.ndarray
+    layers: np.ndarray | None
     poles: PoleExpansion
     dw: np.ndarray | None = None
     wheel_excitation: np.ndarray | None = None

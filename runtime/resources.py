@@ -69,25 +69,35 @@ def passage_bytes(n_fft: int, n_out: int, m: int, n_layers: int, n_poles: int,
     """Peak bytes of :func:`~fourtrack.runtime.simulation.simulate` on an FFT grid of
     ``n_fft`` samples (``n_out`` returned) for ``m`` wheels.
 
-    Frequency domain (complex, 16 bytes): the poles and the residues of every layer, with the
-    root finder's working copies (x 3); the wheel, force and layer spectra; the excitation;
-    the vehicle kinds' free-DOF maps and one vehicle's DOF spectra.  Time domain (8 bytes):
-    the force, wheel, profile and layer histories, every vehicle DOF, the fixed points.
-    The sweep's working set (:data:`~fourtrack.runtime.coupling.SAVED_BYTES`) and the inverse
+    Frequency domain (complex, 16 bytes): the poles and the residues of every layer (with the
+    root finder's working copies, x 3, while they are found); the wheel, force and layer
+    spectra; the excitation; one vehicle kind's DOF spectra.  Time domain (8 bytes): the
+    force, wheel, profile and layer histories, every vehicle DOF, the fixed points.  The
+    spectra are dropped as they become histories (wheels and DOFs first, then the layers;
+    the forces' stay for the field sums), so the peak is the largest of four stages.  The
+    sweep's working set (:data:`~fourtrack.runtime.coupling.SAVED_BYTES`) and the inverse
     transforms' blocks are bounded by their own constants.
     """
     n_freq = n_fft // 2 + 1
-    poles = 16.0 * n_freq * n_poles * (1 + n_layers) * 3
-    spectra = 16.0 * n_freq * (m * (2 + n_layers) + 1 + n_vehicle_dofs / max(n_vehicles, 1))
-    histories = 8.0 * n_out * (m * (3 + n_layers) + n_vehicle_dofs + 2 * n_points)
+    poles = 16.0 * n_freq * n_poles * (1 + n_layers)
+    spectrum = 16.0 * n_freq * m            # one complex value per wheel and frequency
+    history = 8.0 * n_out * m               # one real value per wheel and time sample
+    dofs = 8.0 * n_out * n_vehicle_dofs
+    kind_dofs = 16.0 * n_freq * (1 + n_vehicle_dofs / max(n_vehicles, 1))
     # the sweep keeps (wheels + poles / 2)(1 + poles / 2) numbers per vehicle and frequency of
     # a chunk for its back substitution (at most SAVED_BYTES), the inverse transforms a block
     # of columns (at most TO_TIME_BYTES)
     nw = m / max(n_vehicles, 1)
     per = 16.0 * n_vehicles * (nw + n_poles / 2 + 1) * (2 + n_poles / 2)
     saved = min(n_freq * per, max(SAVED_BYTES, 256 * per))
+    stages = (
+        2 * poles + (2 + n_layers) * spectrum + saved,                   # the contact solve
+        (2 + n_layers) * spectrum + kind_dofs + history + dofs,          # wheels and DOFs
+        (1 + n_layers) * spectrum + (1 + n_layers) * history + dofs,     # the layers
+        spectrum + (3 + n_layers) * history + dofs + 16.0 * n_out * n_points,  # the rest
+    )
     inverse = min(TO_TIME_BYTES, 24.0 * n_fft * m * n_layers)
-    return BASELINE + poles + spectra + histories + 8.0 * n_snapshot_values + saved + inverse
+    return BASELINE + poles + max(stages) + 8.0 * n_snapshot_values + inverse
 
 
 def frequency_bytes(n_freq: int, n_poles: int, n_layers: int, per_frequency: int = 0) -> float:

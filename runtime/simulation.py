@@ -329,6 +329,9 @@ class Simulation:
     """(n_snapshots, n_layers, n_x) m: dynamic deflection of every layer along the track"""
     snapshot_dead_load: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0)))
     response: ContactResponse | None = None
+    """The contact forces' spectra and the poles (what fixed points and snapshots sum); from
+    :func:`simulate` without the wheels' and layers' spectra (memory): see
+    :func:`~fourtrack.runtime.interaction.contact_response` for those."""
     grid: Grid | None = None
 
     @property
@@ -435,12 +438,17 @@ def simulate(track: Track, train: Train, v: float, irregularity, points=(),
     resp = contact_response(track, train, v, Omega, dw)
     t = grid.time
     positions = resp.positions
+    # each spectrum is dropped once it is a history (only the forces' feed the field sums),
+    # so that long trains never hold every spectrum beside every history
+    wheel = grid.to_time(resp.wheel)
     dofs = [grid.to_time(d) for d in train.vehicle_dofs(Omega, resp.wheel)]
+    resp = replace(resp, wheel=None)
     under = grid.to_time(resp.layers)
+    resp = replace(resp, layers=None)
     static, rail_static = _dead_load_under_wheels(track, train, v, g)
     # fields away from the contacts drop terms worth less than tol / 10 of each layer's peak
     atol = 0.1 * tol * np.abs(under).max(axis=(0, 2))
-    force, wheel = grid.to_time(resp.force), grid.to_time(resp.wheel)
+    force = grid.to_time(resp.force)
     profile = irregularity.profile(v * t[:, None] - positions[None, :])
     if wheel_irregularities:
         from .wheel_irregularity import periodic_response
@@ -701,8 +709,9 @@ def line_deflection(resp: ContactResponse, grid: Grid | None, x0: float, t0: flo
         # first pass: each term's largest amplitude over the intervals, for the truncation
         amp = np.zeros(r.shape, dtype=complex)
         biggest = np.zeros(r.shape)
+        hop = _Hops(r)
         for j, d in steps:
-            amp = amp * np.exp(1j * r * d) + coef[:, j, None]
+            amp = amp * hop(d) + coef[:, j, None]
             biggest = np.maximum(biggest, np.abs(g * amp))
         big = biggest > 1e-16 * biggest.max() if biggest.max() > 0 else biggest > 0
         if atol > 0:
@@ -715,13 +724,28 @@ def line_deflection(resp: ContactResponse, grid: Grid | None, x0: float, t0: flo
     return out
 
 
-def _flush(out: np.ndarray, pending: list, E: np.ndarray | None) -> None:
-    """The stacked block starts times the offsets, added where they belong (``-1``: past
-    an interval's end)."""
+class _Hops:
+    """``exp(i r d)`` for the few distinct distances ``d`` between consecutive wheels of a
+    train (wheelbase, bogie centres, car ends), each computed once."""
+
+    def __init__(self, r: np.ndarray):
+        self.r, self.seen = r, {}
+
+    def __call__(self, d: float) -> np.ndarray:
+        key = round(d, 9)
+        if key not in self.seen:
+            self.seen[key] = np.exp(1j * self.r * d)
+        return self.seen[key]
+
+
+def _flush(out: np.ndarray, pending: list, E: tuple | None) -> None:
+    """The stacked block starts times the offsets ``E = (z^o, Re, Im)``, added where they
+    belong (``-1``: past an interval's end)."""
     if pending:
         R = np.concatenate([p[0] for p in pending])
         P = np.concatenate([p[1] for p in pending])
-        vals = np.real(R @ E.T)
+        # only the real part is wanted: two real products instead of one complex one
+        vals = R.real @ E[1].T - R.imag @ E[2].T
         valid = P >= 0
         out[P[valid]] += vals[valid]      # each sample once per side: no repeats
         pending.clear()
@@ -746,8 +770,9 @@ def _interval_sums(out: np.ndarray, r: np.ndarray, g: np.ndarray, w: np.ndarray,
         amp = np.zeros(rc.size, dtype=complex)
         E, walk = None, 0
         pending: list[tuple[np.ndarray, np.ndarray]] = []
+        hop = _Hops(rc)
         for j, d in steps:
-            amp = amp * np.exp(1j * rc * d) + coef[qc, j] if d else amp + coef[qc, j]
+            amp = amp * hop(d) + coef[qc, j] if d else amp + coef[qc, j]
             idx = intervals[j + shift]
             if idx.size == 0:
                 continue
@@ -757,14 +782,22 @@ def _interval_sums(out: np.ndarray, r: np.ndarray, g: np.ndarray, w: np.ndarray,
             if E is None or sgn != walk:
                 _flush(out, pending, E)
                 walk = sgn
-                E = np.empty((block, rc.size), dtype=complex)
-                E[0] = 1.0
+                Z = np.empty((block, rc.size), dtype=complex)
+                Z[0] = 1.0
                 if block > 1:
-                    E[1:] = np.exp(1j * (rc * dxi + wc * dt) * sgn)
-                    np.cumprod(E, axis=0, out=E)
-            starts = idx[::block].astype(float)[:, None]
-            ref = (gc * amp) * np.exp(1j * (rc * (base[j] + starts * dxi)
-                                            + wc * (t0 + starts * dt)))
+                    z = np.exp(1j * (rc * dxi + wc * dt) * sgn)
+                    for o in range(1, block):      # (numpy's complex cumprod is slower)
+                        np.multiply(Z[o - 1], z, out=Z[o])
+                E = (Z, np.ascontiguousarray(Z.real), np.ascontiguousarray(Z.imag))
+            # the block starts idx[0] + sgn block i: one exponential for the first, then
+            # powers of z^(sgn block) (which decay too: the walk is away from the wheel)
+            ref = np.empty((-(-idx.size // block), rc.size), dtype=complex)
+            ref[0] = (gc * amp) * np.exp(1j * (rc * (base[j] + idx[0] * dxi)
+                                               + wc * (t0 + idx[0] * dt)))
+            if ref.shape[0] > 1:
+                zB = Z[-1] * Z[1]               # block >= 16
+                for i in range(1, ref.shape[0]):
+                    np.multiply(ref[i - 1], zB, out=ref[i])
             where = np.full(ref.shape[0] * block, -1)
             where[:idx.size] = idx
             pending.append((ref, where.reshape(-1, block)))

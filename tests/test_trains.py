@@ -72,10 +72,13 @@ def test_sweep_chunks_do_not_change_the_result():
         np.testing.assert_array_equal(a, b)
 
 
-def at_times(sim, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def at_times(sim, t: np.ndarray, track, train, dip) -> tuple[np.ndarray, np.ndarray]:
     """Contact force and rail under the wheels of ``sim`` at arbitrary times ``t``: the
     trigonometric interpolant that the inverse FFT samples, written out as a direct sum."""
-    g, r = sim.grid, sim.response
+    from fourtrack.runtime.simulation import irregularity_spectrum
+
+    g = sim.grid
+    r = contact_response(track, train, V, g.Omega, irregularity_spectrum(dip, g.Omega, V))
     c = np.full(r.Omega.size, 2.0)
     c[0] = 1.0
     if g.n % 2 == 0:
@@ -102,7 +105,7 @@ def test_default_tolerance_delivers_the_stated_accuracy():
     sim = simulate(track, train, V, dip)
     inside = (sim.time >= ref.time[0]) & (sim.time <= ref.time[-1])
     pick = np.nonzero(inside)[0][::4]
-    force, rail = at_times(ref, sim.time[pick])
+    force, rail = at_times(ref, sim.time[pick], track, train, dip)
     err_f = np.abs(sim.contact_force[pick] - force).max() / np.abs(force).max()
     err_r = np.abs(sim.rail_displacement[pick] - rail).max() / np.abs(rail).max()
     assert err_f < 3e-3            # measured 2.1e-3 (20 sqrt(tol) = 2e-3)
@@ -110,7 +113,7 @@ def test_default_tolerance_delivers_the_stated_accuracy():
     # and the test can see an error: a grid that is too coarse fails it
     coarse = simulate(track, train, V, dip, tol=1e-2)
     pick = np.nonzero((coarse.time >= ref.time[0]) & (coarse.time <= ref.time[-1]))[0]
-    force, _ = at_times(ref, coarse.time[pick])
+    force, _ = at_times(ref, coarse.time[pick], track, train, dip)
     assert np.abs(coarse.contact_force[pick] - force).max() > 3e-3 * np.abs(force).max()
 
 
