@@ -20,7 +20,8 @@ is asserted; the README quotes the output with the machine it ran on.
 2. Whole trains at the defaults, end to end (``simulate``, each in a new process for its own
    peak memory): 1, 2, 8, 32 cars (4 to 128 wheelsets) over a 2 m dip at 80 m/s, with and
    without a fixed point, the growth exponent of time per wheelset, the dense m x m solve
-   (the previous method) beside them, 2 cars at tol 1e-6, and 100 four-axle wagons.
+   (the previous method) beside them, 2 cars at tol 1e-6, and 100 four-axle wagons; the
+   1-car rows at 1e-4 and 1e-6 with their force error against tol 1e-8.
 3. The paper's Fig. 7 scenario end to end (fixed point and snapshot included, default
    tolerance), warm (in process) and cold (a new process).
 4. Import time of ``fourtrack.runtime`` and of the CLI (no sympy).
@@ -44,7 +45,10 @@ import numpy as np
 
 from fourtrack.runtime import receptance as rec
 from fourtrack.runtime import stack
+from fourtrack.runtime.irregularity import CosineDip
+from fourtrack.runtime.simulation import simulate
 from fourtrack.runtime.track import Track
+from fourtrack.runtime.train import Train, Vehicle
 
 V = 80.0
 N_FREQ = 4096
@@ -250,6 +254,36 @@ def train_run(cars: int, tol: float, point: bool = False, method: str = "sweep",
     return json.loads(out.stdout)
 
 
+def train_errors(cars: int) -> dict[float, float]:
+    """Largest contact-force error of ``cars`` catalog cars at tol 1e-4 and 1e-6 (relative to
+    the peak) against the same passage at tol 1e-8, at every sample of each grid inside the
+    reference's window: the reference's trigonometric interpolant evaluated there by a
+    chirp-z transform (equispaced frequencies to equispaced times)."""
+    from scipy.signal import czt
+
+    track = Track.from_catalog("slab_track", "slab_track_paper")
+    train = Train(tuple(Vehicle.from_catalog("car_10dof", "car_10dof_paper_table3", 26.4 * i)
+                        for i in range(cars)))
+    dip = CosineDip(1.0, 2.0, 1e-3)
+    ref = simulate(track, train, 80.0, dip, tol=1e-8)
+    g, Om, X = ref.grid, ref.response.Omega.real, ref.response.force
+    c = np.full(Om.size, 2.0)
+    c[0] = 1.0
+    if g.n % 2 == 0:
+        c[-1] = 1.0
+    out = {}
+    for tol in (1e-4, 1e-6):
+        sim = simulate(track, train, 80.0, dip, tol=tol)
+        inside = np.nonzero((sim.time >= ref.time[0]) & (sim.time <= ref.time[-1]))[0]
+        t = sim.time[inside]
+        x = (c * np.exp(1j * Om * t[0]))[:, None] * X
+        step = np.exp(1j * (Om[1] - Om[0]) * sim.grid.dt)
+        F = czt(x, m=t.size, w=step, a=1.0, axis=0).real
+        F *= (np.exp(g.decay * t) / g.duration)[:, None]
+        out[tol] = float(np.abs(sim.contact_force[inside] - F).max() / np.abs(F).max())
+    return out
+
+
 def bench_trains(quick: bool) -> None:
     """Whole trains of the catalog car (Table 3 bogies, cars 26.4 m apart) at 80 m/s over a
     2 m, 1 mm dip on slab_track, ``simulate`` at its defaults, end to end, each in a new
@@ -257,11 +291,13 @@ def bench_trains(quick: bool) -> None:
     m x m solve (the previous method) on the same grids, and a freight train."""
     sizes = (1, 2, 8) if quick else (1, 2, 8, 32)
     per_wheel = {}
+    errors = {1e-4: None, 1e-6: None} if quick else train_errors(1)
     for cars in sizes:
         for point in (False, True):
             r = train_run(cars, 1e-4, point)
             name = f"fourtrack-train-{4 * cars}-wheelsets" + ("-with-fixed-point" if point else "")
             row(name, [r["time"]], r["n"] // 2 + 1,
+                errors[1e-4] if cars == 1 and not point else None,
                 note=f"peak {r['peak'] / 2**30:.2f} GiB, estimate {r['estimate'] / 2**30:.2f} "
                      f"GiB, {r['status']}")
             if not point:
@@ -277,6 +313,9 @@ def bench_trains(quick: bool) -> None:
         r = train_run(cars, 1e-4, method="dense")
         row(f"baseline-train-{4 * cars}-wheelsets-dense-solve", [r["time"]], r["n"] // 2 + 1,
             note=f"peak {r['peak'] / 2**30:.2f} GiB")
+    r = train_run(1, 1e-6)
+    row("fourtrack-train-4-wheelsets-tol-1e-6", [r["time"]], r["n"] // 2 + 1, errors[1e-6],
+        note=f"peak {r['peak'] / 2**30:.2f} GiB")
     r = train_run(2, 1e-6)
     row("fourtrack-train-8-wheelsets-tol-1e-6", [r["time"]], r["n"] // 2 + 1,
         note=f"peak {r['peak'] / 2**30:.2f} GiB")
