@@ -123,10 +123,22 @@ def _horner(c: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Values and derivatives of polynomials ``c`` (..., B, d+1) at points ``z`` (B, m)."""
     p = np.broadcast_to(c[..., :1], c.shape[:-2] + z.shape).astype(complex)
     dp = np.zeros_like(p)
-    for i in range(1, c.shape[-1]):
-        dp = dp * z + p
-        p = p * z + c[..., i:i + 1]
+    for i in range(1, c.shape[-1]):      # in place: no temporaries on the hot path
+        dp *= z
+        dp += p
+        p *= z
+        p += c[..., i:i + 1]
     return p, dp
+
+
+#: Frequencies per chunk of :meth:`MovingStack.residues` (memory-bound array arithmetic).
+RESIDUE_CHUNK = 256
+
+
+def _padded(ps) -> np.ndarray:
+    """Polynomials (B, d_i + 1) of different degrees stacked as (len, B, max d + 1)."""
+    width = max(p.shape[-1] for p in ps)
+    return np.stack([_pad_front(p, width) for p in ps])
 
 
 @dataclass(frozen=True)
@@ -176,11 +188,8 @@ class MovingStack:
     def _stacked(self) -> tuple[np.ndarray, np.ndarray]:
         """Diagonal (n, B, 5) and coupling (n-1, B, w) coefficients, zero-padded, for one
         batched evaluation of all entries."""
-        def pad(ps):
-            width = max(p.shape[-1] for p in ps)
-            return np.stack([_pad_front(p, width) for p in ps])
         empty = np.zeros((0,) + self.diagonal[0].shape[:1] + (1,), complex)
-        return pad(self.diagonal), (pad(self.coupling) if self.coupling else empty)
+        return _padded(self.diagonal), (_padded(self.coupling) if self.coupling else empty)
 
     def _ratios(self, rows: np.ndarray | slice, z: np.ndarray
                 ) -> tuple[np.ndarray, np.ndarray]:
@@ -214,32 +223,45 @@ class MovingStack:
         factor is then a dominant solution, so the mode shape is accurate whether the mode
         lives in the rail or in a layer deep below it.
         """
+        B = roots.shape[0]
+        if B > RESIDUE_CHUNK:
+            # in chunks of frequencies: the (layers, chunk, roots) arrays then stay in cache
+            return np.concatenate(
+                [self.rows(np.arange(b, min(B, b + RESIDUE_CHUNK)))
+                 .residues(roots[b:b + RESIDUE_CHUNK]) for b in range(0, B, RESIDUE_CHUNK)],
+                axis=1)
         n = len(self.diagonal)
-        ev = [_horner(c, roots) for c in self.diagonal]
-        a = np.stack([x[0] for x in ev])
-        da = np.stack([x[1] for x in ev])
-        d = np.stack([_horner(c, roots)[0] for c in self.scales])
+        a, da = _horner(self._stacked[0], roots)
+        d, dd = _horner(_padded(self.scales), roots)
         if n == 1:
             return (d[0] / da[0])[None]
-        up = [_horner(polymul(self.supports[j], self.scales[j]), roots) for j in range(n - 1)]
-        dn = [_horner(polymul(self.supports[j], self.scales[j + 1]), roots)
-              for j in range(n - 1)]
-        q = np.stack([u[0] * w[0] for u, w in zip(up, dn, strict=True)])  # z_j^2 d_j d_{j+1}
-        psi = np.empty_like(a)
-        theta = np.empty_like(a)
+        z, dz = _horner(_padded(self.supports), roots)
+        # K'_{j,j+1} = -z_j d_j and K'_{j+1,j} = -z_j d_{j+1}, with their k-derivatives
+        up, dup = z * d[:-1], dz * d[:-1] + z * dd[:-1]
+        dn, ddn = z * d[1:], dz * d[1:] + z * dd[1:]
+        q = up * dn                                                    # z_j^2 d_j d_{j+1}
+        # (complex divisions dominate here: each reciprocal is formed once and reused)
+        psi, theta = np.empty_like(a), np.empty_like(a)
+        inv_psi, inv_theta = np.empty_like(a), np.empty_like(a)
         psi[-1], theta[0] = a[-1], a[0]
+        inv_psi[-1], inv_theta[0] = 1.0 / a[-1], 1.0 / a[0]
+        # (psi_0 and theta_{n-1} vanish at a root: their reciprocals are never needed)
         for j in range(n - 2, -1, -1):
-            psi[j] = a[j] - q[j] / psi[j + 1]
+            psi[j] = a[j] - q[j] * inv_psi[j + 1]
+            if j:
+                inv_psi[j] = 1.0 / psi[j]
         for j in range(1, n):
-            theta[j] = a[j] - q[j - 1] / theta[j - 1]
+            theta[j] = a[j] - q[j - 1] * inv_theta[j - 1]
+            if j < n - 1:
+                inv_theta[j] = 1.0 / theta[j]
         gamma = np.abs(theta + psi - a)
         twist = gamma.argmin(axis=0)                                   # (B, m)
         layer = np.arange(n)[:, None, None]
         # factors u_j / u_{j-1} below the twist (psi) and u_j / u_{j+1} above it (theta)
         down = np.ones_like(a)
-        down[1:] = np.stack([dn[j - 1][0] for j in range(1, n)]) / psi[1:]
+        down[1:] = dn * inv_psi[1:]
         upward = np.ones_like(a)
-        upward[:-1] = np.stack([up[j][0] for j in range(n - 1)]) / theta[:-1]
+        upward[:-1] = up * inv_theta[:-1]
         u = np.ones_like(a)
         for j in range(1, n):                       # below the twist: u_j = down_j u_{j-1}
             u[j] = np.where(j > twist, down[j] * u[j - 1], 1.0)
@@ -247,10 +269,11 @@ class MovingStack:
             u[j] = np.where(j < twist, upward[j] * u[j + 1], u[j])
         u = np.where(layer == twist, 1.0, u)
         # u^T diag(d)^-1 dK'/dk u, with dK'_{j,j+1} = -(z_j d_j)', dK'_{j+1,j} = -(z_j d_{j+1})'
-        form = (da / d * u * u).sum(axis=0)
+        inv_d = 1.0 / d
+        form = (da * inv_d * u * u).sum(axis=0)
         for j in range(n - 1):
-            form = form - u[j] * up[j][1] / d[j] * u[j + 1] - u[j + 1] * dn[j][1] / d[j + 1] * u[j]
-        return u[0] * u / form
+            form -= u[j] * u[j + 1] * (dup[j] * inv_d[j] + ddn[j] * inv_d[j + 1])
+        return u * (u[0] / form)
 
     def poles(self, degree: int) -> tuple[np.ndarray, np.ndarray]:
         """Roots (B, degree) of ``det K'`` and the residues (n, B, degree) of every ``w_j / p``.
@@ -303,14 +326,24 @@ class MovingStack:
         if known[-1] != B - 1:
             known = np.append(known, B - 1)
         polish(known, companion(known))
-        while step > 1:
-            step //= 2
-            new = np.setdiff1d(np.arange(step, B, 2 * step), known)
-            if new.size:
-                known_ok = known[ok[known]]
-                guess = _roots.interpolated_guesses(known_ok, roots[known_ok], B)[new]
-                polish(new, guess)
-                known = np.union1d(known, new)
+        # then every segment between anchors at once, one frequency at a time: each row
+        # starts from its predecessor's roots extrapolated linearly (the roots keep their
+        # order along a chain, so no pairing of roots between rows is needed)
+        for o in range(1, step):
+            rows = known[:-1] + o
+            rows = rows[rows < known[1:]]
+            if not rows.size:
+                break
+            if o == 1:
+                guess, prev_ok = roots[rows - 1], ok[rows - 1]
+            elif o == 2:
+                guess = 2 * roots[rows - 1] - roots[rows - 2]
+                prev_ok = ok[rows - 1] & ok[rows - 2]
+            else:
+                guess = 3 * (roots[rows - 1] - roots[rows - 2]) + roots[rows - 3]
+                prev_ok = ok[rows - 1] & ok[rows - 2] & ok[rows - 3]
+            guess = np.where(prev_ok[:, None], guess, roots[known[:-1][:rows.size]])
+            polish(rows, guess)
         if not np.all(ok):
             bad = np.nonzero(~ok)[0]
             polish(bad, companion(bad))
