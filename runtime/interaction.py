@@ -66,6 +66,9 @@ class ContactResponse:
     @property
     def rail(self) -> np.ndarray:
         """Rail displacement at the contacts, ``(n_Omega, m)``."""
+        if self.layers is None:
+            raise AttributeError("this response keeps only the contact forces' spectra (a "
+                                 "Simulation's copy); call contact_response() for the rest")
         return self.layers[:, 0]
 
     @property
