@@ -19,7 +19,8 @@ Frozen dataclasses are the source of truth; TOML files are their serialisation::
       { name = "subgrade" },           # kind = "impedance" for a run-time foundation
     ]
 
-This module is pure Python (no sympy): the runtime and the CLI may read declarations.
+This module is pure Python (no sympy), so that the CLI can read and check a declaration
+before deciding to derive it; the runtime never imports ``derive/``.
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ spectrum, stationary_response  profile PSDs by name; PSD/RMS of the response (ru
 WheelFlat, PolygonalWheel      wheel out-of-roundness (runtime.wheel_irregularity)
 hertz_stiffness                linearised Hertz contact stiffness (runtime.contact)
 
-Conventions (``../shared/design.md``): SI units, half track, displacements positive
+Conventions (the README's "Conventions"): SI units, half track, displacements positive
 downward, ``dw > 0`` a depression, wheel ``i`` at ``x = v t - l_i``, kernel
 ``exp(-i k x - i omega t)``.
 """

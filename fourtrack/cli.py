@@ -297,11 +297,22 @@ def _list(args: argparse.Namespace) -> int:
     print("parameter sets:")
     for name, desc in parameters.list_presets().items():
         print(f"  {name:<26} {desc}")
+    from fourtrack.runtime.spectra import BUILTIN
+
+    print("irregularity spectra (scenario [spectrum] name):")
+    for name, desc in BUILTIN.items():
+        print(f"  {name:<20} {desc}")
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="fourtrack", description=__doc__.splitlines()[0])
+    from fourtrack import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="fourtrack",
+        description="Railway vehicle-track dynamic interaction in the wavenumber-frequency "
+                    "domain. Exit codes: 0 success, 2 bad input, 1 failure.")
+    parser.add_argument("--version", action="version", version=f"fourtrack {__version__}")
     parser.add_argument("--debug", action="store_true",
                         help="show the Python traceback of an internal error")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -343,7 +354,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--force", action="store_true", help="replace an earlier output in --out")
     c.set_defaults(func=_receptance)
 
-    lst = sub.add_parser("list", help="catalog tracks, vehicles and parameter sets")
+    lst = sub.add_parser("list", help="catalog tracks, vehicles, parameter sets and spectra")
     lst.add_argument("--parameters", metavar="SET", help="list the parameters of one set")
     lst.set_defaults(func=_list)
     return parser

@@ -1,6 +1,6 @@
 """matplotlib figures of fourtrack results (PNG files; the Agg backend, no screen needed).
 
-Every figure follows ``../shared/design.md``: displacements positive downward (drawn
+Every figure follows the README's conventions: displacements positive downward (drawn
 downward: the displacement axes are inverted), contact forces positive downward on the rail.
 """
 

@@ -1,6 +1,6 @@
 """Results of a study as an xarray Dataset, and their files (netCDF, CSV, JSON).
 
-Conventions (``../shared/design.md``): SI units, half track, displacements positive downward,
+Conventions (the README's "Conventions"): SI units, half track, displacements positive downward,
 contact forces positive downward on the rail, ``dw > 0`` a depression, wheel ``i`` at
 ``x = v t - l_i`` (the leading wheel passes ``x = 0`` at ``t = 0``).  Histories are the dynamic
 part (response to the irregularity); ``*_dead_load`` variables are the moving dead load, and

@@ -1,8 +1,8 @@
 """Scenario files: one TOML file describes one study.
 
 A scenario names the track and its parameter set, the train, the speed(s), the irregularity
-and what to output.  SI units throughout, half track (one rail), the conventions of
-``../shared/design.md``.  Every key is listed below; unknown keys are errors::
+and what to output.  SI units throughout, half track (one rail), the conventions of the
+README's "Conventions".  Every key is listed below; unknown keys are errors::
 
     [track]
     model = "slab_track"              # catalog name, or a declaration .toml (derived once,

@@ -1,6 +1,6 @@
 """The contact solve in the moving frame (eqs. 32–42), batched over frequencies.
 
-Conventions (``../shared/design.md``): contact forces ``N_i`` positive downward on the rail;
+Conventions (the README's "Conventions"): contact forces ``N_i`` positive downward on the rail;
 the vehicle obeys ``K*(Omega) w = -N`` on its contact DOFs; the rail under wheel ``i`` moves
 ``sum_j A_ij N_j`` (eq. 40); the contact restriction is ``w_i = w_rail,i + dw_i`` (eq. 23)
 with ``dw_i(Omega) = b_i dw(Omega)``, ``b_i = exp(-i Omega l_i / v)`` (eq. 41).  Together:

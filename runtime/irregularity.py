@@ -63,10 +63,6 @@ class CosineDip:
     def extent(self) -> tuple[float, float]:
         return (self.start, self.start + self.length)
 
-    @property
-    def shortest_wavelength(self) -> float:
-        return self.length
-
     def resolved_wavenumber(self, tol: float) -> float:
         """The wavenumber (rad/m) up to which the spectrum must be kept for ``tol``.
 
@@ -174,10 +170,6 @@ class SampledProfile:
     @property
     def extent(self) -> tuple[float, float]:
         return (self.x0, self.x0 + self.dx * (self.values.size - 1))
-
-    @property
-    def shortest_wavelength(self) -> float:
-        return 2 * self.dx  # Nyquist of the samples
 
     def profile(self, x: np.ndarray) -> np.ndarray:
         grid = self.x0 + self.dx * np.arange(self.values.size)

@@ -151,12 +151,6 @@ def receptance(module: ModuleType, params: Mapping[str, float], Omega: np.ndarra
     return greens_function(module, params, np.zeros(1), Omega, v)[:, 0]
 
 
-def track_matrix(module: ModuleType, params: Mapping[str, float], positions: np.ndarray,
-                 Omega: np.ndarray, v: float) -> np.ndarray:
-    """``A_ij(Omega) = G_0(l_j - l_i)`` (eq. 40), shape ``(n_Omega, m, m)``, m/N."""
-    return pole_expansion(module, params, Omega, v).matrix(positions)
-
-
 def greens_function_quad(
     module: ModuleType, params: Mapping[str, float], xi: float, Omega: np.ndarray, v: float,
     layer: int = 0, foundation: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,

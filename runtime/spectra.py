@@ -305,10 +305,19 @@ class TableSpectrum(Spectrum):
         return out if out.size > 1 else out[0]
 
 
+#: The built-in spectra by name, with a line each (``fourtrack list``).
+BUILTIN = {
+    **{f"fra_class_{c}": f"US FRA track class {c} (1 worst .. 6 best), vertical profile"
+       for c in range(1, 7)},
+    "german_low": "German low-disturbance vertical profile (ERRI B176 form; high-speed lines)",
+    "german_high": "German high-disturbance vertical profile (ERRI B176 form)",
+}
+
+
 def builtin(name: str) -> Spectrum:
-    """``"fra_class_1"`` .. ``"fra_class_6"``, ``"german_low"``, ``"german_high"``."""
+    """The spectrum ``name`` of :data:`BUILTIN`."""
     if name.startswith("fra_class_") and name[-1:].isdigit():
-        return FRA(track_class=int(name[-1]), name=name)
+        return FRA(track_class=int(name[-1]), name=name)   # (which refuses a class 7)
     if name in ("german_low", "german_high"):
         return German(level=name.split("_")[1], name=name)
     raise SpectrumError(f"unknown spectrum {name!r}; built-in: fra_class_1 .. fra_class_6, "

@@ -199,6 +199,27 @@ def test_list_parameters_names_every_parameter(tmp_path):
     assert "slab_track" in proc.stdout and "bogie_5dof_paper" in proc.stdout
 
 
+def test_list_names_the_spectra_a_scenario_accepts(tmp_path):
+    """Every spectrum ``fourtrack list`` prints is one a scenario's ``[spectrum] name`` takes
+    (typed here: the six FRA classes and the two German levels)."""
+    from fourtrack.runtime.spectra import builtin
+
+    proc = fourtrack("list", cwd=tmp_path)
+    listed = proc.stdout.split("irregularity spectra")[1].split("\n")[1:]
+    names = [line.split()[0] for line in listed if line.strip()]
+    assert names == [f"fra_class_{c}" for c in range(1, 7)] + ["german_low", "german_high"]
+    for name in names:
+        assert builtin(name).name == name
+
+
+def test_version_is_the_installed_distribution(tmp_path):
+    from importlib.metadata import version
+
+    proc = fourtrack("--version", cwd=tmp_path)
+    assert proc.returncode == 0
+    assert proc.stdout.strip() == f"fourtrack {version('fourtrack')}"
+
+
 def test_paper_reproduces_figures_5_to_7(tmp_path):
     proc = fourtrack("paper", "--out", "paper", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
