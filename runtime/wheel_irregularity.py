@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .checks import real
+from .fields import line_deflection
 from .interaction import contact_response
 from .irregularity import CosineDip
 from .track import Track
@@ -142,8 +143,6 @@ class PeriodicResponse:
 
     def along_track(self, x: np.ndarray, t: float, layer: int = 0) -> np.ndarray:
         """Deflection of ``layer`` along uniformly spaced ``x`` (m) at time ``t`` (s)."""
-        from .simulation import line_deflection
-
         x = np.asarray(x, dtype=float)
         dx = x[1] - x[0] if x.size > 1 else 0.0
         if x.size > 2 and not np.allclose(np.diff(x), dx, rtol=1e-9, atol=0):
@@ -155,10 +154,8 @@ class PeriodicResponse:
     def fixed_points(self, points: np.ndarray, margin: float = 10.0,
                      atol: float = 0.0) -> np.ndarray:
         """Rail deflection at fixed ``points`` (m), ``(n_t, n_points)``, while the train is
-        within ``margin`` (m), NaN elsewhere (the sums of runtime.simulation.line_deflection
+        within ``margin`` (m), NaN elsewhere (the sums of runtime.fields.line_deflection
         on the harmonics)."""
-        from .simulation import line_deflection
-
         t, v = self.time, self.speed
         points = np.atleast_1d(np.asarray(points, dtype=float))
         out = np.full((t.size, points.size), np.nan)
