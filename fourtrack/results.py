@@ -53,6 +53,7 @@ from fourtrack.runtime.simulation import (
     steady_state,
 )
 from fourtrack.runtime.track import Track
+from fourtrack.runtime.train import Train
 
 from .scenario import Scenario
 
@@ -254,9 +255,10 @@ def passage_dataset(scenario: Scenario, sims: Sequence[Simulation]) -> xr.Datase
         title="fourtrack passage",
         conventions=CONVENTIONS,
         fourtrack_version=fourtrack.__version__,
-        track_model=track.module.NAME, track_parameters=track.parameters.name,
-        vehicles=", ".join(f"{v.module.NAME} ({v.parameters.name}) at {v.position:g} m"
+        track_model=track.module.NAME, track_parameters=track.parameters.label,
+        vehicles=", ".join(f"{v.module.NAME} ({v.parameters.label}) at {v.position:g} m"
                            for v in train.vehicles),
+        **parameter_attrs(track, train),
         irregularity=repr(scenario.irregularity) if not hasattr(
             scenario.irregularity, "values") else "sampled profile",
         accuracy=("steady state, exact" if sims[0].grid is None else
@@ -288,9 +290,31 @@ def receptance_dataset(track: Track, speeds: Sequence[float],
                 "frequency": ("frequency", f, {"units": "Hz",
                                                "long_name": "moving-frame frequency"})})
     ds.attrs.update(conventions=CONVENTIONS, fourtrack_version=fourtrack.__version__,
-                    track_model=track.module.NAME, track_parameters=track.parameters.name,
-                    accuracy="exact by residues, about 1e-12 relative")
+                    track_model=track.module.NAME, track_parameters=track.parameters.label,
+                    accuracy="exact by residues, about 1e-12 relative",
+                    **parameter_attrs(track))
     return ds
+
+
+def parameter_attrs(track: Track, train: Train | None = None) -> dict[str, str]:
+    """Dataset attributes with every parameter value a result was computed with: its name,
+    value, unit and origin (the parameter set's name, or ``override``), as JSON text
+    (netCDF attributes hold no nested structures)."""
+    out = {"track_parameter_values": json.dumps(track.parameters.provenance())}
+    if train is not None:
+        out["vehicle_parameter_values"] = json.dumps(
+            [veh.parameters.provenance() for veh in train.vehicles])
+    return out
+
+
+def parameters_json(ds: xr.Dataset) -> dict:
+    """The ``parameters`` key of the JSON output, from :func:`parameter_attrs`."""
+    out = {}
+    if "track_parameter_values" in ds.attrs:
+        out["track"] = json.loads(ds.attrs["track_parameter_values"])
+    if "vehicle_parameter_values" in ds.attrs:
+        out["vehicles"] = json.loads(ds.attrs["vehicle_parameter_values"])
+    return out
 
 
 def stationary_dataset(scenario: Scenario, n: int = 2001) -> xr.Dataset:
@@ -361,6 +385,7 @@ def stationary_dataset(scenario: Scenario, n: int = 2001) -> xr.Dataset:
                            {"units": "Hz", "long_name": "one-third-octave band centre"}),
         "wheel": ("wheel", np.arange(1, m + 1)),
         "dof": ("dof", dof_names), "dof_unit": ("dof", dof_units)})
+    ds.attrs.update(**parameter_attrs(scenario.track, scenario.train))
     ds.attrs.update(spectrum=sp.name or type(sp).__name__,
                     spectrum_band_rad_per_m=f"{band[0]:.6g} .. {band[1]:.6g}",
                     stationary_accuracy="RMS by the trapezoidal rule on a log grid; "
@@ -406,6 +431,7 @@ def passage_json(ds: xr.Dataset, scalar_speed: bool = True) -> dict:
         extra["stationary"] = stationary_json(ds)
     if "receptance_real" in ds:
         extra.update(receptance_json(ds[["receptance_real", "receptance_imag"]]))
+    extra["parameters"] = parameters_json(ds)
     if "contact_force" not in ds:
         return {"conventions": CONVENTIONS, **extra}
     out: dict = {
@@ -447,12 +473,15 @@ def passage_json(ds: xr.Dataset, scalar_speed: bool = True) -> dict:
 
 def receptance_json(ds: xr.Dataset) -> dict:
     """``frequency_hz``, ``speed_m_s`` and ``receptance_real/imag`` as ``[speed][frequency]``."""
-    return {
+    out = {
         "frequency_hz": _series(ds.frequency),
         "speed_m_s": _series(ds.speed),
         "receptance_real": [_series(r) for r in ds.receptance_real.values],
         "receptance_imag": [_series(r) for r in ds.receptance_imag.values],
     }
+    if "track_parameter_values" in ds.attrs:
+        out["parameters"] = parameters_json(ds)
+    return out
 
 
 def dumps(obj: dict) -> str:

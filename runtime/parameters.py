@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import tomllib
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType, ModuleType
 
@@ -47,6 +47,8 @@ class ParameterSet:
         Read-only mapping of parameter name to value, in the model's order.
     metadata : Mapping[str, tuple[str, str]]
         Parameter name -> (unit, meaning), from the generated model.
+    overridden : tuple of str
+        The names whose values replace the set's own (:meth:`with_overrides`).
     """
 
     name: str
@@ -55,6 +57,23 @@ class ParameterSet:
     values: Mapping[str, float]
     description: str = ""
     source: str = ""
+    overridden: tuple[str, ...] = ()
+
+    @property
+    def label(self) -> str:
+        """The set's name, and the overrides applied to it (``name + override k=v, ...``)."""
+        if not self.overridden:
+            return self.name
+        return (f"{self.name} + override "
+                + ", ".join(f"{n}={self.values[n]:g}" for n in self.overridden))
+
+    def provenance(self) -> list[dict]:
+        """Every value with its unit and where it came from (the set's name or
+        ``"override"``): what a result file records of the parameters it was computed with."""
+        meta = self.metadata
+        return [{"name": n, "value": v, "unit": meta[n][0],
+                 "from": "override" if n in self.overridden else self.name}
+                for n, v in self.values.items()]
 
     @property
     def metadata(self) -> dict[str, tuple[str, str]]:
@@ -73,8 +92,10 @@ class ParameterSet:
                 f"allowed: {', '.join(self.values)}"
             )
         merged = {**self.values, **{n: _number(v, f"{where}: {n}") for n, v in overrides.items()}}
-        return make_parameter_set(self.module, merged, name=self.name, where=where,
+        pset = make_parameter_set(self.module, merged, name=self.name, where=where,
                                   description=self.description, source=self.source)
+        names = tuple(n for n in self.values if n in overrides or n in self.overridden)
+        return replace(pset, overridden=names)
 
 
 def _number(value: object, where: str) -> float:

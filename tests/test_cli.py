@@ -312,3 +312,33 @@ def test_receptance_of_a_declaration_equals_the_catalog_module(capsys):
     catalog = json.loads(capsys.readouterr().out)
     for key in ("receptance_real", "receptance_imag"):
         np.testing.assert_allclose(declared[key], catalog[key], rtol=1e-12, atol=0)
+
+
+def test_results_record_every_parameter_value_and_its_origin(tmp_path):
+    """Provenance: the receptance's netCDF and JSON name the override and hold every value
+    with its unit and origin; the values not overridden are the preset file's (read here
+    with tomllib, not through the package)."""
+    import json
+    import tomllib
+
+    import xarray as xr
+
+    root = Path(__file__).resolve().parents[1]
+    preset = tomllib.loads((root / "runtime" / "presets" / "slab_track_paper.toml").read_text())
+    args = ("receptance", "slab_track", "--parameters", "slab_track_paper",
+            "--frequencies", "10,100", "--override", "c_pad=5e4")
+    assert fourtrack(*args, "--out", "out", cwd=tmp_path).returncode == 0
+    with xr.open_dataset(tmp_path / "out" / "receptance.nc") as ds:
+        attrs = dict(ds.attrs)
+    assert attrs["track_parameters"] == "slab_track_paper + override c_pad=50000"
+    proc = fourtrack(*args, "--format", "json", cwd=tmp_path)
+    for values in (json.loads(attrs["track_parameter_values"]),
+                   json.loads(proc.stdout)["parameters"]["track"]):
+        by_name = {p["name"]: p for p in values}
+        assert set(by_name) == set(preset["parameters"])
+        assert by_name["c_pad"] == {"name": "c_pad", "value": 5e4, "unit": "N s/m^2",
+                                    "from": "override"}
+        for name, entry in preset["parameters"].items():
+            if name != "c_pad":
+                assert by_name[name] == {"name": name, "value": entry["value"],
+                                         "unit": entry["unit"], "from": "slab_track_paper"}
