@@ -200,11 +200,17 @@ class TrackDeclaration:
 
     def digest(self) -> str:
         """A stable hash of the topology (16 hex digits), written into generated modules."""
-        text = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+        return topology_digest(self.to_dict())
 
 
-def _check_keys(table: dict[str, Any], allowed: set[str], where: str, required: set[str]) -> None:
+def topology_digest(data: dict[str, Any]) -> str:
+    """16 hex digits of the SHA-256 of a declaration's canonical JSON (keys sorted, no
+    spaces): the same topology gives the same digest, whatever the TOML's layout."""
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def check_keys(table: dict[str, Any], allowed: set[str], where: str, required: set[str]) -> None:
     if not isinstance(table, dict):
         raise DeclarationError(f"{where}: expected a table, got {type(table).__name__}")
     unknown = sorted(set(table) - allowed)
@@ -223,23 +229,23 @@ def _field_names(cls: type) -> set[str]:
 
 def track_from_dict(data: dict[str, Any], source: str = "<dict>") -> TrackDeclaration:
     """Build a :class:`TrackDeclaration` from parsed TOML, rejecting unknown keys."""
-    _check_keys(data, {"name", "description", "layers", "supports"}, source,
+    check_keys(data, {"name", "description", "layers", "supports"}, source,
                 {"name", "layers", "supports"})
     layers = []
     for i, item in enumerate(data["layers"]):
-        _check_keys(item, _field_names(Layer), f"{source}: layers[{i}]", {"name", "kind"})
-        layers.append(_build(Layer, item, source))
+        check_keys(item, _field_names(Layer), f"{source}: layers[{i}]", {"name", "kind"})
+        layers.append(build_checked(Layer, item, source))
     supports = []
     for i, item in enumerate(data["supports"]):
-        _check_keys(item, _field_names(Support), f"{source}: supports[{i}]", {"name"})
-        supports.append(_build(Support, item, source))
-    return _build(TrackDeclaration, dict(
+        check_keys(item, _field_names(Support), f"{source}: supports[{i}]", {"name"})
+        supports.append(build_checked(Support, item, source))
+    return build_checked(TrackDeclaration, dict(
         name=data["name"], layers=tuple(layers), supports=tuple(supports),
         description=data.get("description", ""),
     ), source)
 
 
-def _build(cls: type, kwargs: dict[str, Any], source: str) -> Any:
+def build_checked(cls: type, kwargs: dict[str, Any], source: str) -> Any:
     """Construct ``cls(**kwargs)``, prefixing validation errors with the file name."""
     try:
         return cls(**kwargs)

@@ -22,10 +22,11 @@ CATALOG = Path(__file__).parent / "catalog"
 
 
 def generated_dir() -> Path:
-    """Folder of the installed ``fourtrack.generated`` package (the repo's, when editable)."""
-    import fourtrack.generated as g
+    """Folder of the installed ``fourtrack.generated`` package (the repo's, when editable),
+    found without importing it."""
+    from importlib.util import find_spec
 
-    return Path(list(g.__path__)[0])
+    return Path(list(find_spec("fourtrack.generated").submodule_search_locations)[0])
 
 
 def catalog_files(kind: str) -> list[Path]:
@@ -85,6 +86,18 @@ def render_all() -> dict[str, str]:
         f'jinja2 = "{".".join(jinja2.__version__.split(".")[:1])}"\n'
     )
     return files
+
+
+def regenerate(folder: Path | None = None) -> tuple[int, Path]:
+    """Render the catalog into ``folder`` (default: ``generated/``), removing the modules of
+    topologies no longer in the catalog; returns the number of files and the folder."""
+    files = render_all()
+    folder = folder or generated_dir()
+    for old in folder.rglob("*.py"):
+        if "__pycache__" not in old.parts and old.relative_to(folder).as_posix() not in files:
+            old.unlink()
+    write(files, folder)
+    return len(files), folder
 
 
 def write(files: dict[str, str], out: Path) -> None:

@@ -35,13 +35,17 @@ from __future__ import annotations
 
 import ast
 import builtins
-import hashlib
-import json
 import keyword
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from .declarations import DeclarationError, _build, _check_keys, check_name
+from .declarations import (
+    DeclarationError,
+    build_checked,
+    check_keys,
+    check_name,
+    topology_digest,
+)
 
 DOF_KINDS = ("heave", "pitch")
 
@@ -341,38 +345,38 @@ class VehicleDeclaration:
         return d
 
     def digest(self) -> str:
-        text = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+        """A stable hash of the topology (16 hex digits), written into generated modules."""
+        return topology_digest(self.to_dict())
 
 
 def vehicle_from_dict(data: dict[str, Any], source: str = "<dict>") -> VehicleDeclaration:
     """Build a :class:`VehicleDeclaration` from parsed TOML, rejecting unknown keys."""
-    _check_keys(data, {"name", "description", "bodies", "wheels", "elements"}, source,
+    check_keys(data, {"name", "description", "bodies", "wheels", "elements"}, source,
                 {"name", "wheels"})
     bodies = []
     for i, item in enumerate(data.get("bodies", [])):
-        _check_keys(item, {"name", "dofs", "points", "mass", "inertia"},
+        check_keys(item, {"name", "dofs", "points", "mass", "inertia"},
                     f"{source}: bodies[{i}]", {"name"})
         points = []
         for j, p in enumerate(item.get("points", [])):
-            _check_keys(p, {"name", "offset"}, f"{source}: bodies[{i}].points[{j}]",
+            check_keys(p, {"name", "offset"}, f"{source}: bodies[{i}].points[{j}]",
                         {"name", "offset"})
-            points.append(_build(Point, p, source))
-        bodies.append(_build(Body, {**item, "points": tuple(points)}, source))
+            points.append(build_checked(Point, p, source))
+        bodies.append(build_checked(Body, {**item, "points": tuple(points)}, source))
     wheels = []
     for i, item in enumerate(data["wheels"]):
-        _check_keys(item, {"name", "position", "mass", "contact_spring"},
+        check_keys(item, {"name", "position", "mass", "contact_spring"},
                     f"{source}: wheels[{i}]", {"name", "position"})
-        wheels.append(_build(Wheel, item, source))
+        wheels.append(build_checked(Wheel, item, source))
     elements = []
     for i, item in enumerate(data.get("elements", [])):
-        _check_keys(item, {"name", "between", "stiffness", "damping", "series"},
+        check_keys(item, {"name", "between", "stiffness", "damping", "series"},
                     f"{source}: elements[{i}]", {"name", "between"})
         for j, link in enumerate(item.get("series", [])):
-            _check_keys(link, {"stiffness", "damping"}, f"{source}: elements[{i}].series[{j}]",
+            check_keys(link, {"stiffness", "damping"}, f"{source}: elements[{i}].series[{j}]",
                         set())
-        elements.append(_build(Element, item, source))
-    return _build(VehicleDeclaration, dict(
+        elements.append(build_checked(Element, item, source))
+    return build_checked(VehicleDeclaration, dict(
         name=data["name"], bodies=tuple(bodies), wheels=tuple(wheels), elements=tuple(elements),
         description=data.get("description", ""),
     ), source)

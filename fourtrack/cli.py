@@ -266,13 +266,8 @@ def _generate(args: argparse.Namespace) -> int:
             return 1
         print("generated/ is up to date")
         return 0
-    files = generate.render_all()
-    folder = generate.generated_dir()
-    for old in folder.rglob("*.py"):
-        if "__pycache__" not in old.parts and old.relative_to(folder).as_posix() not in files:
-            old.unlink()
-    generate.write(files, folder)
-    print(f"wrote {len(files)} files to {folder}")
+    count, folder = generate.regenerate()
+    print(f"wrote {count} files to {folder}")
     return 0
 
 
