@@ -177,36 +177,43 @@ class Simulation:
 
 
 def dead_load(track: Track, train: Train, v: float, x: np.ndarray, t: np.ndarray,
-              layer: int = 0, g: float = 9.81) -> np.ndarray:
+              layer: int = 0, g: float = 9.81, poles=None) -> np.ndarray:
     """Moving dead load (eq. 22): deflection of ``layer`` at ``x`` (m) and times ``t`` (s).
 
     ``w(x, t) = sum_i G_i G_layer(x - v t + l_i, Omega = 0, v)``; broadcasts ``x`` against
-    ``t``.  Exact (residues); at ``v = 0`` the static deflection.
+    ``t``.  Exact (residues); at ``v = 0`` the static deflection.  ``poles``: the track's
+    pole expansion at ``Omega = 0`` and ``v`` (:func:`static_poles`), if already at hand.
     """
-    track.check_speed(v)
     loads = train.static_wheel_loads(g)
     xi = np.asarray(x, dtype=float) - v * np.asarray(t, dtype=float)
-    poles = track.poles(np.zeros(1), v)
+    poles = static_poles(track, v) if poles is None else poles
     total = 0.0
     for load, l in zip(loads, train.wheel_positions, strict=True):
         total = total + load * poles.greens(xi + l, layer)[0]
     return np.real(total)
 
 
-def _dead_load_under_wheels(track: Track, train: Train, v: float, g: float
+def static_poles(track: Track, v: float):
+    """The track's pole expansion at ``Omega = 0`` (the moving dead load's), checked against
+    the critical speeds."""
+    track.check_speed(v)
+    return track.poles(np.zeros(1), v)
+
+
+def _dead_load_under_wheels(track: Track, train: Train, v: float, g: float, poles
                             ) -> tuple[np.ndarray, np.ndarray]:
     """Static wheel loads (N) and the rail under each wheel from them (m): ``sum_j G_j
     A_ij(Omega = 0)``, constant in the moving frame."""
     static = train.static_wheel_loads(g)
-    A0 = track.poles(np.zeros(1), v).matrix(train.wheel_positions)[0]
+    A0 = poles.matrix(train.wheel_positions)[0]
     return static, np.real(A0) @ static
 
 
 def _snapshot_dead_load(track: Track, train: Train, v: float, sx: np.ndarray, st: np.ndarray,
-                        g: float) -> np.ndarray:
+                        g: float, poles) -> np.ndarray:
     """Moving dead load of every layer along ``sx`` at the times ``st``, (n_t, layers, n_x)."""
     layers = range(len(track.layers))
-    return np.array([[dead_load(track, train, v, sx, ts, layer, g) for layer in layers]
+    return np.array([[dead_load(track, train, v, sx, ts, layer, g, poles) for layer in layers]
                      for ts in st]).reshape(st.size, len(layers), sx.size)
 
 
@@ -267,7 +274,8 @@ def simulate(track: Track, train: Train, v: float, irregularity, points=(),
     resp = replace(resp, wheel=None)
     under = grid.to_time(resp.layers)
     resp = replace(resp, layers=None)
-    static, rail_static = _dead_load_under_wheels(track, train, v, g)
+    static0 = static_poles(track, v)       # the dead load's, once per passage
+    static, rail_static = _dead_load_under_wheels(track, train, v, g, static0)
     # fields away from the contacts drop terms worth less than tol / 10 of each layer's peak
     atol = 0.1 * tol * np.abs(under).max(axis=(0, 2))
     force = grid.to_time(resp.force)
@@ -294,14 +302,15 @@ def simulate(track: Track, train: Train, v: float, irregularity, points=(),
         point_displacement=fixed_point_history(resp, grid, points, margin=point_margin,
                                                atol=atol[0])
         + (points_wheels if wheel_irregularities else 0.0),
-        point_dead_load=dead_load(track, train, v, points[None, :], t[:, None], g=g),
+        point_dead_load=dead_load(track, train, v, points[None, :], t[:, None], g=g,
+                                  poles=static0),
         snapshot_times=st,
         snapshot_x=sx,
         snapshots=np.array([[along_track(resp, grid, sx, ts, layer, atol[layer])
                              + (per.along_track(sx, ts, layer) if wheel_irregularities else 0.0)
                              for layer in layers] for ts in st]
                            ).reshape(st.size, len(layers), sx.size),
-        snapshot_dead_load=_snapshot_dead_load(track, train, v, sx, st, g),
+        snapshot_dead_load=_snapshot_dead_load(track, train, v, sx, st, g, static0),
         response=resp,
         grid=grid,
     )
@@ -355,7 +364,8 @@ def steady_state(track: Track, train: Train, v: float, irregularity: Harmonic, p
         return np.real((G @ resp.force[0]) * np.exp(1j * Omega0 * time))
 
     dofs = [history(d) for d in train.vehicle_dofs(Om, resp.wheel)]
-    static, rail_static = _dead_load_under_wheels(track, train, v, g)
+    static0 = static_poles(track, v)       # the dead load's, once per passage
+    static, rail_static = _dead_load_under_wheels(track, train, v, g, static0)
     sim = Simulation(
         time=t,
         positions=positions,
@@ -369,12 +379,13 @@ def steady_state(track: Track, train: Train, v: float, irregularity: Harmonic, p
         vehicle_dofs=dofs,
         points=points,
         point_displacement=field_at(points[None, :], t[:, None], 0),
-        point_dead_load=dead_load(track, train, v, points[None, :], t[:, None], g=g),
+        point_dead_load=dead_load(track, train, v, points[None, :], t[:, None], g=g,
+                                  poles=static0),
         snapshot_times=st,
         snapshot_x=sx,
         snapshots=np.array([[field_at(sx, ts, layer) for layer in layers] for ts in st]
                            ).reshape(st.size, len(layers), sx.size),
-        snapshot_dead_load=_snapshot_dead_load(track, train, v, sx, st, g),
+        snapshot_dead_load=_snapshot_dead_load(track, train, v, sx, st, g, static0),
         response=resp,
         grid=None,
     )
