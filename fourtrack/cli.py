@@ -136,13 +136,20 @@ def _paper(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     from fourtrack import results, scenario
+    from fourtrack.runtime.irregularity import Harmonic
 
     out = _output_folder(args.out, args.force)
     sc = scenario.load_scenario(args.scenario)
+    plan = None
     if sc.passage:
-        results.common_time(sc)  # refuses an insufficient window before any solve
+        # refuses an insufficient window or memory before any solve; the grids are used as
+        # planned
+        if isinstance(sc.irregularity, Harmonic):
+            results.common_time(sc)
+        else:
+            plan = results.plan_passages(sc)
     with _progress(len(sc.speeds), "speeds") as bar:
-        ds = results.run(sc, bar.step)
+        ds = results.run(sc, bar.step, plan=plan)
     if args.out:
         from fourtrack import plots
 

@@ -46,6 +46,7 @@ from fourtrack.runtime import resources
 from fourtrack.runtime.irregularity import Harmonic
 from fourtrack.runtime.random_response import stationary_response
 from fourtrack.runtime.simulation import (
+    Grid,
     Simulation,
     check_passage,
     choose_grid,
@@ -66,6 +67,13 @@ Step = Callable[[str], None]
 
 
 def common_time(scenario: Scenario) -> dict:
+    """One time grid for all speeds, as keyword arguments (see :func:`_plan`)."""
+    if isinstance(scenario.irregularity, Harmonic):
+        return _plan(scenario)
+    return _plan(scenario)[0]
+
+
+def _plan(scenario: Scenario):
     """One time grid for all speeds.
 
     Returns the keyword arguments of :func:`~fourtrack.runtime.simulation.simulate` (or the
@@ -106,12 +114,21 @@ def common_time(scenario: Scenario) -> dict:
     else:
         source = f"(from {lo:.4g} to {hi:.4g} s: the passage over the irregularity)"
     n_snap = len(o.snapshot_times) * len(o.snapshot_x)
-    for v, grid in zip(scenario.speeds, grids, strict=True):
-        # the grid simulate() will use at this speed: the common f_max over the window
+    plan = {}
+    for v in scenario.speeds:
+        # the grid of this speed's passage: the common f_max and period over the window
         grid = choose_grid(train, v, irr, o.tolerance, f_top, hi - lo, lo, period=period)
         check_passage(scenario.track, train, grid, o.tolerance, len(o.points), n_snap, source,
                       f"{scenario.source}: the passage at v = {v:g} m/s")
-    return {"t_start": lo, "duration": hi - lo, "f_max": f_top, "period": period}
+        plan[v] = grid
+    return {"t_start": lo, "duration": hi - lo, "f_max": f_top, "period": period}, plan
+
+
+def plan_passages(scenario: Scenario) -> dict[float, Grid]:
+    """The time grid of every speed's passage, chosen once for the whole study (one common
+    time axis), each checked against the memory budget; raises before any solve.  Pass it
+    to :func:`run` (``plan=``) so that nothing chooses a grid again."""
+    return _plan(scenario)[1]
 
 
 def output_window(scenario: Scenario) -> tuple[float, float]:
@@ -134,13 +151,15 @@ def output_window(scenario: Scenario) -> tuple[float, float]:
     return (lo, hi)
 
 
-def run(scenario: Scenario, step: Step | None = None) -> xr.Dataset:
+def run(scenario: Scenario, step: Step | None = None,
+        plan: dict[float, Grid] | None = None) -> xr.Dataset:
     """Compute the study: one passage per speed on a common time grid, plus the receptance.
 
-    ``step`` is called after each speed with a short text (progress reporting).
+    ``step`` is called after each speed with a short text (progress reporting); ``plan``
+    the grids of :func:`plan_passages`, if the caller has them already.
     """
     o = scenario.output
-    parts = [_passage(scenario, step)] if scenario.passage else []
+    parts = [_passage(scenario, step, plan)] if scenario.passage else []
     if scenario.spectrum is not None:
         parts.append(stationary_dataset(scenario))
     if o.receptance_hz:
@@ -153,10 +172,14 @@ def run(scenario: Scenario, step: Step | None = None) -> xr.Dataset:
     return ds
 
 
-def _passage(scenario: Scenario, step: Step | None) -> xr.Dataset:
+def _passage(scenario: Scenario, step: Step | None,
+             plan: dict[float, Grid] | None = None) -> xr.Dataset:
     """One passage per speed on the common time grid, cut to the output window."""
     o = scenario.output
-    grid_args = common_time(scenario)
+    if isinstance(scenario.irregularity, Harmonic):
+        grid_args = common_time(scenario)
+    elif plan is None:
+        plan = plan_passages(scenario)
     sims: list[Simulation] = []
     for v in scenario.speeds:
         if isinstance(scenario.irregularity, Harmonic):
@@ -169,7 +192,7 @@ def _passage(scenario: Scenario, step: Step | None) -> xr.Dataset:
                 scenario.track, scenario.train, v, scenario.irregularity, points=o.points,
                 tol=o.tolerance, g=o.gravity, point_margin=o.point_margin,
                 snapshot_times=o.snapshot_times, snapshot_x=o.snapshot_x,
-                wheel_irregularities=scenario.wheel_irregularities, **grid_args))
+                wheel_irregularities=scenario.wheel_irregularities, grid=plan[v]))
         if step:
             step(f"v = {v:g} m/s")
     ds = passage_dataset(scenario, sims)

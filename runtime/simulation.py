@@ -223,7 +223,7 @@ def simulate(track: Track, train: Train, v: float, irregularity, points=(),
              t_start: float | None = None, g: float = 9.81,
              point_margin: float = 10.0, snapshot_times=(), snapshot_x=(),
              window: str = "exponential", wheel_irregularities: dict | None = None,
-             period: float | None = None) -> Simulation:
+             period: float | None = None, grid: Grid | None = None) -> Simulation:
     """Passage of ``train`` at ``v`` over ``irregularity``: all time histories.
 
     Fixed-point histories ``w(x_p, t)`` (while the train is within ``point_margin`` m of the
@@ -231,7 +231,7 @@ def simulate(track: Track, train: Train, v: float, irregularity, points=(),
     sums over frequencies of the moving-frame Green's function (:func:`line_deflection`).
 
     ``tol``, ``f_max``, ``duration``, ``t_start``, ``window`` and ``period`` choose the time
-    grid (:func:`choose_grid`).
+    grid (:func:`choose_grid`), unless a ``grid`` chosen already is given (a study's plan).
 
     ``wheel_irregularities`` (``{wheel index: WheelFlat | PolygonalWheel}``) adds the periodic
     steady state they cause (:func:`~fourtrack.runtime.wheel_irregularity.periodic_response`)
@@ -245,8 +245,11 @@ def simulate(track: Track, train: Train, v: float, irregularity, points=(),
                                     "state; use steady_state(track, train, v, harmonic)")
     checks.instance("simulate", "irregularity", irregularity, CosineDip | SampledProfile,
                     "a CosineDip or a SampledProfile")
-    grid = choose_grid(train, v, irregularity, tol, f_max, duration, t_start, window,
-                       period=period)
+    if grid is None:
+        grid = choose_grid(train, v, irregularity, tol, f_max, duration, t_start, window,
+                           period=period)
+    else:
+        checks.instance("simulate", "grid", grid, Grid, "choose_grid(...)")
     # put t = 0 (the leading wheel at x = 0) on a sample, so that passages line up with it
     # (a t_start already on a sample stays there despite rounding in t0 / dt)
     grid = replace(grid, t0=np.floor(grid.t0 / grid.dt + 1e-9) * grid.dt)

@@ -218,3 +218,31 @@ def test_paper_scenarios_are_valid():
     for fig, text in paper.SCENARIOS.items():
         sc = scenario_from_dict(tomllib.loads(text), source=f"fig{fig}.toml")
         assert sc.speeds == (80.0,) and sc.output.tolerance == 1e-4   # the default
+
+
+def test_a_planned_study_chooses_no_grid_again(tmp_path, monkeypatch):
+    """The study planner fixes every speed's grid (one common time axis) and the run uses
+    them as planned: no grid is chosen while the study computes."""
+    import fourtrack.runtime.simulation as sim_module
+    import fourtrack.runtime.window as window_module
+
+    text = BASE.replace("speed = 80.0", "speeds = [40.0, 80.0]")
+    sc = load_scenario(write(tmp_path, text))
+    plan = results.plan_passages(sc)
+    assert sorted(plan) == [40.0, 80.0]
+    g40, g80 = plan[40.0], plan[80.0]
+    assert (g40.t0, g40.dt, g40.n, g40.n_out) == (g80.t0, g80.dt, g80.n, g80.n_out)
+    calls = []
+
+    def counted(*args, **kwargs):
+        calls.append(args)
+        return window_module.choose_grid(*args, **kwargs)
+
+    monkeypatch.setattr(sim_module, "choose_grid", counted)
+    monkeypatch.setattr(results, "choose_grid", counted)
+    ds = results.run(sc, plan=plan)
+    assert calls == []
+    assert ds.sizes["speed"] == 2
+    # and without a plan the same study plans itself (the planner's two passes per speed)
+    results.run(sc)
+    assert len(calls) == 4
