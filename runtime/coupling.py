@@ -39,7 +39,7 @@ CHUNK = 8192
 SAVED_BYTES = resources.SAVED_BYTES
 
 
-def _sides(roots: np.ndarray, residues: np.ndarray):
+def wave_sides(roots: np.ndarray, residues: np.ndarray):
     """Poles and wave amplitudes ``g_r`` of each half-plane, ``(n, p)`` and ``(L, n, p)``;
     where a frequency has fewer poles on a side than the most, padded with ``k = 0, g = 0``."""
     out = []
@@ -161,7 +161,7 @@ def _solve_chunk(roots, residues, positions, vehicles, impedance, e):
     that products and solves run over long contiguous rows (:func:`_mm`, :func:`_lin_solve`).
     """
     (rU, gU), (rL, gL) = [(np.ascontiguousarray(r.T), np.ascontiguousarray(g.transpose(0, 2, 1)))
-                          for r, g in _sides(roots, residues)]
+                          for r, g in wave_sides(roots, residues)]
     upper, lower = (rU, gU), (rL, gL)
     c, pU, pL = roots.shape[0], rU.shape[0], rL.shape[0]
     e = np.ascontiguousarray(e.T)                                   # (m, c)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .coupling import _sides
+from .coupling import wave_sides
 from .interaction import ContactResponse
 from .window import Grid
 
@@ -147,7 +147,7 @@ def line_deflection(resp: ContactResponse, grid: Grid | None, x0: float, t0: flo
     bounds = np.searchsorted(k_of_s[order], np.arange(m + 2))
     intervals = [order[bounds[k]:bounds[k + 1]] for k in range(m + 1)]
     growth = float(np.exp(np.max(-np.imag(Om)) * max(t0, t0 + (n - 1) * dt, 0.0)))
-    (rU, gU), (rL, gL) = _sides(roots, res[None])
+    (rU, gU), (rL, gL) = wave_sides(roots, res[None])
     # wheels ahead of a sample act through the upper poles, referred to the nearest of them
     # (wheel k of interval k), with amplitudes alpha_k = sum_{j >= k} N_j exp(i r (l_j - l_k))
     # built back to front; wheels behind through the lower poles, referred to wheel k - 1,

@@ -15,13 +15,15 @@ back to time by an inverse real FFT over a window of length ``T`` from ``t0``.  
     (``eps = 2 / T_out``, ``T = ln(2 / tol) / eps``, ``f_max`` times ``e``).  The period
     is shorter when the vehicles are damped: after the last wheel leaves the irregularity
     (at ``t_last``) the response decays by itself, at least like ``exp(-sigma (t -
-    t_last))`` with ``sigma`` the decay rate of the least damped vehicle mode (wheels held;
-    on the track the car body's tail was measured to decay slightly faster), so ``T`` with
+    t_last))`` with ``sigma`` the decay rate of the least damped vehicle mode (wheels held:
+    an assumption about the coupled system, the one the plain window makes too; one car on
+    ``slab_track``, measured once, decayed at 0.67 1/s against sigma = 0.60), so ``T`` with
     ``(sigma + eps) T = ln(2 / tol) + sigma (t_last - t0)`` (at least ``T_out``) keeps the
     wrap-around below ``tol / 2`` of the peak: 21 s instead of 55 s for 32 cars, and the
-    period grows like ``T_out`` plus a constant instead of ``5 T_out``.  Tested: four cars,
-    this period against the window's alone, 6e-8 of the peak (a period that assumes the
-    response dies within 20 ms is seen, 1.5e-2).  Shifting
+    period grows like ``T_out`` plus a constant instead of ``5 T_out``.  Tested
+    (``tests/test_trains.py``): four cars, this period against the window's alone, within
+    ``tol / 2`` of the peak (6e-8 seen), and a period that assumes the response dies within
+    20 ms is caught (1.5e-2 seen).  Shifting
     ``Omega`` adds damping to every mass term of track and vehicle (``omega -> omega - i
     eps``), so the poles in ``k`` move away from the real axis, never across it.
 ``plain``
