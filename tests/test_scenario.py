@@ -225,6 +225,7 @@ def test_a_planned_study_chooses_no_grid_again(tmp_path, monkeypatch):
     them as planned: no grid is chosen while the study computes."""
     import fourtrack.runtime.simulation as sim_module
     import fourtrack.runtime.window as window_module
+    from fourtrack import study
 
     text = BASE.replace("speed = 80.0", "speeds = [40.0, 80.0]")
     sc = load_scenario(write(tmp_path, text))
@@ -239,7 +240,7 @@ def test_a_planned_study_chooses_no_grid_again(tmp_path, monkeypatch):
         return window_module.choose_grid(*args, **kwargs)
 
     monkeypatch.setattr(sim_module, "choose_grid", counted)
-    monkeypatch.setattr(results, "choose_grid", counted)
+    monkeypatch.setattr(study, "choose_grid", counted)
     ds = results.run(sc, plan=plan)
     assert calls == []
     assert ds.sizes["speed"] == 2

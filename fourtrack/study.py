@@ -1,0 +1,164 @@
+"""A study planned and computed: every speed's time grid chosen once, the passages, the
+stationary response and the receptance, one Dataset out (:mod:`fourtrack.datasets`)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import xarray as xr
+
+import fourtrack
+from fourtrack.runtime import resources
+from fourtrack.runtime.irregularity import Harmonic
+from fourtrack.runtime.simulation import (
+    Grid,
+    Simulation,
+    check_passage,
+    choose_grid,
+    simulate,
+    steady_state,
+)
+
+from .datasets import (
+    CONVENTIONS,
+    Step,
+    passage_dataset,
+    receptance_dataset,
+    stationary_dataset,
+)
+from .scenario import Scenario
+
+
+def common_time(scenario: Scenario) -> dict:
+    """One time grid for all speeds, as keyword arguments (see :func:`_plan`)."""
+    if isinstance(scenario.irregularity, Harmonic):
+        return _plan(scenario)
+    return _plan(scenario)[0]
+
+
+def _plan(scenario: Scenario):
+    """One time grid for all speeds.
+
+    Returns the keyword arguments of :func:`~fourtrack.runtime.simulation.simulate` (or the
+    ``time`` of :func:`~fourtrack.runtime.simulation.steady_state`): the output window of
+    :func:`output_window` and the highest ``f_max`` any speed needs.  Raises
+    :class:`~fourtrack.runtime.simulation.WindowError` before any solve if the window starts
+    after a wheel reaches the irregularity or a given ``f_max`` is insufficient.
+    """
+    o, irr, train = scenario.output, scenario.irregularity, scenario.train
+    if isinstance(irr, Harmonic):
+        pts = np.array(o.points) if o.points else np.zeros(1)
+        lo = min((pts.min() - o.point_margin) / v for v in scenario.speeds)
+        hi = max((pts.max() + train.wheel_positions[-1] + o.point_margin) / v
+                 for v in scenario.speeds)
+        dt = min(irr.wavelength / v for v in scenario.speeds) / 32
+        n_t = (hi - lo) / dt
+        n_values = (len(scenario.speeds) * n_t
+                    * (train.n_wheels * (3 + len(scenario.track.layers)) + len(o.points)
+                       + sum(len(veh.module.DOFS) for veh in train.vehicles)))
+        resources.check(
+            f"{scenario.source}: the steady state", resources.BASELINE + 8.0 * n_values,
+            {"time samples": f"{n_t:.4g} per speed (32 per period of the shortest, "
+                             f"{min(irr.wavelength / v for v in scenario.speeds):.3g} s, "
+                             f"from {lo:.4g} to {hi:.4g} s, set by the fixed points)"},
+            "Use fewer or nearer fixed points.")
+        return {"time": np.arange(np.floor(lo / dt), np.ceil(hi / dt) + 1) * dt}
+    lo, hi = output_window(scenario)
+    # the finest frequency resolution any speed needs (exponential window over [lo, hi])
+    grids = [choose_grid(train, v, irr, o.tolerance, o.f_max, hi - lo, lo)
+             for v in scenario.speeds]
+    f_top = max(g.n / (2 * g.duration) for g in grids)
+    period = max(g.duration for g in grids)
+    if o.time_range is not None:
+        source = f"(time_range = [{lo:g}, {hi:g}] s)"
+    elif o.points and (max(o.points) > irr.extent[1] or min(o.points) < irr.extent[0]):
+        source = (f"(from {lo:.4g} to {hi:.4g} s, to cover the fixed points at x = "
+                  f"{min(o.points):g} .. {max(o.points):g} m)")
+    else:
+        source = f"(from {lo:.4g} to {hi:.4g} s: the passage over the irregularity)"
+    n_snap = len(o.snapshot_times) * len(o.snapshot_x)
+    plan = {}
+    for v in scenario.speeds:
+        # the grid of this speed's passage: the common f_max and period over the window
+        grid = choose_grid(train, v, irr, o.tolerance, f_top, hi - lo, lo, period=period)
+        check_passage(scenario.track, train, grid, o.tolerance, len(o.points), n_snap, source,
+                      f"{scenario.source}: the passage at v = {v:g} m/s")
+        plan[v] = grid
+    return {"t_start": lo, "duration": hi - lo, "f_max": f_top, "period": period}, plan
+
+
+def plan_passages(scenario: Scenario) -> dict[float, Grid]:
+    """The time grid of every speed's passage, chosen once for the whole study (one common
+    time axis), each checked against the memory budget; raises before any solve.  Pass it
+    to :func:`run` (``plan=``) so that nothing chooses a grid again."""
+    return _plan(scenario)[1]
+
+
+def output_window(scenario: Scenario) -> tuple[float, float]:
+    """Output times (s): ``output.time_range``, by default the passage window.
+
+    The passage window holds every ``t`` at which, at some speed, a wheel is within
+    ``point_margin`` of the irregularity's extent or of a fixed point (the FFT window of the
+    exponential method is several times longer; only this part is accurate and returned).
+    """
+    o = scenario.output
+    if o.time_range is not None:
+        return o.time_range
+    irr = scenario.irregularity
+    xs = list(o.points) + (list(irr.extent) if hasattr(irr, "extent") else [])
+    if not xs:
+        return (-math.inf, math.inf)
+    last = scenario.train.wheel_positions[-1]
+    lo = min((min(xs) - o.point_margin) / v for v in scenario.speeds)
+    hi = max((max(xs) + last + o.point_margin) / v for v in scenario.speeds)
+    return (lo, hi)
+
+
+def run(scenario: Scenario, step: Step | None = None,
+        plan: dict[float, Grid] | None = None) -> xr.Dataset:
+    """Compute the study: one passage per speed on a common time grid, plus the receptance.
+
+    ``step`` is called after each speed with a short text (progress reporting); ``plan``
+    the grids of :func:`plan_passages`, if the caller has them already.
+    """
+    o = scenario.output
+    parts = [_passage(scenario, step, plan)] if scenario.passage else []
+    if scenario.spectrum is not None:
+        parts.append(stationary_dataset(scenario))
+    if o.receptance_hz:
+        parts.append(receptance_dataset(scenario.track, scenario.speeds, o.receptance_hz))
+    ds = parts[0]
+    for part in parts[1:]:
+        ds = ds.merge(part)   # the first part's attributes describe the study
+    ds.attrs.update(scenario=scenario.text, scenario_file=scenario.source,
+                    conventions=CONVENTIONS, fourtrack_version=fourtrack.__version__)
+    return ds
+
+
+def _passage(scenario: Scenario, step: Step | None,
+             plan: dict[float, Grid] | None = None) -> xr.Dataset:
+    """One passage per speed on the common time grid, cut to the output window."""
+    o = scenario.output
+    if isinstance(scenario.irregularity, Harmonic):
+        grid_args = common_time(scenario)
+    elif plan is None:
+        plan = plan_passages(scenario)
+    sims: list[Simulation] = []
+    for v in scenario.speeds:
+        if isinstance(scenario.irregularity, Harmonic):
+            sims.append(steady_state(
+                scenario.track, scenario.train, v, scenario.irregularity, points=o.points,
+                g=o.gravity, point_margin=o.point_margin, snapshot_times=o.snapshot_times,
+                snapshot_x=o.snapshot_x, **grid_args))
+        else:
+            sims.append(simulate(
+                scenario.track, scenario.train, v, scenario.irregularity, points=o.points,
+                tol=o.tolerance, g=o.gravity, point_margin=o.point_margin,
+                snapshot_times=o.snapshot_times, snapshot_x=o.snapshot_x,
+                wheel_irregularities=scenario.wheel_irregularities, grid=plan[v]))
+        if step:
+            step(f"v = {v:g} m/s")
+    ds = passage_dataset(scenario, sims)
+    lo, hi = output_window(scenario)
+    return ds.isel(time=np.nonzero((ds.time.values >= lo) & (ds.time.values <= hi))[0])
