@@ -30,14 +30,15 @@ def _input_errors() -> tuple[type[BaseException], ...]:
     from fourtrack.runtime.receptance import TrackIntegralError
     from fourtrack.runtime.resources import ResourceError
     from fourtrack.runtime.simulation import WindowError
+    from fourtrack.runtime.soil import SoilError
     from fourtrack.runtime.spectra import SpectrumError
     from fourtrack.runtime.train import TrainError
     from fourtrack.runtime.wheel_irregularity import WheelIrregularityError
 
     errors = [InputError, InputTypeError, InputValueError, InteractionError, IrregularityError,
               MeasurementError,
-              ModelError, ParameterError, ResourceError, TrackIntegralError, WindowError,
-              TrainError, SpectrumError, WheelIrregularityError]
+              ModelError, ParameterError, ResourceError, SoilError, TrackIntegralError,
+              WindowError, TrainError, SpectrumError, WheelIrregularityError]
     if "fourtrack.scenario" in sys.modules:
         errors.append(sys.modules["fourtrack.scenario"].ScenarioError)
     if "fourtrack.sweep_file" in sys.modules:
@@ -322,6 +323,49 @@ def _dispersion(args: argparse.Namespace) -> int:
     return 0
 
 
+def _critical_speed(args: argparse.Namespace) -> int:
+    import json
+
+    from fourtrack import critical_speed, results
+
+    out = _output_folder(args.out, args.force)
+    if (args.soil is None) != (args.contact_width is None):
+        raise InputError("--soil and --contact-width go together: the soil under the track and "
+                         "the width (m) of the track's contact with it")
+    soil = None
+    if args.soil is not None:
+        from fourtrack.runtime.soil import load_soil
+
+        soil = load_soil(args.soil)
+        if not (math.isfinite(args.contact_width) and args.contact_width > 0):
+            raise InputError(f"--contact-width {args.contact_width:g}: the contact width must "
+                             "be > 0 (m)")
+    track = _track(args)
+    s = critical_speed.study(track, soil, args.contact_width)
+    doc = critical_speed.study_json(s)
+    _staged(args, out, "critical-speed", lambda stage: (
+        (stage / "critical_speed.json").write_text(json.dumps(doc, indent=1) + "\n"),
+        critical_speed.study_figure(s, stage / "critical_speed.png", track.parameters.label)))
+    if args.format == "json":
+        print(results.dumps(doc))
+        return 0
+    speeds = ", ".join(f"{v:.4g}" for v in s.critical_speeds) or "none"
+    print(f"critical speeds (peaks of the amplification, {s.speed_range[0]:g} to "
+          f"{s.speed_range[1]:.4g} m/s): {speeds} m/s")
+    if soil is None:
+        print("undamped track: real free waves appear at "
+              + (", ".join(f"{v:.4g}" for v in s.undamped_critical_speeds) or "no speed")
+              + " m/s")
+    else:
+        c_top, c_half = soil.rayleigh_wave_speeds()
+        meet = ("do not meet" if s.dispersion_critical_speed is None else
+                f"meet at {s.dispersion_critical_speed:.4g} m/s "
+                f"({s.dispersion_critical_frequency / (2 * np.pi):.3g} Hz)")
+        print(f"dispersion: the track's slowest free wave and the soil's fundamental mode {meet}")
+        print(f"Rayleigh wave speed: top layer {c_top:.4g} m/s, half-space {c_half:.4g} m/s")
+    return 0
+
+
 def _fit(args: argparse.Namespace) -> int:
     import json
 
@@ -523,6 +567,14 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--undamped", action="store_true", help="every viscous damping set to 0")
     q.add_argument("--speed", type=float, help="draw the moving-load line omega = v k (m/s)")
     q.set_defaults(func=_dispersion)
+
+    cs = sub.add_parser("critical-speed", help="critical speeds of a moving load, on a soil or "
+                        "the track's own foundation")
+    track_options(cs)
+    cs.add_argument("--soil", help="soil preset or soil file (TOML) under the track")
+    cs.add_argument("--contact-width", type=float,
+                    help="full width of the track's contact with the soil, m")
+    cs.set_defaults(func=_critical_speed)
 
     t = sub.add_parser("fit", help="fit track parameters to a measured receptance or decay rates")
     track_options(t)

@@ -9,8 +9,14 @@ TRACKS: dict[str, tuple[str, str]] = {
     "ballasted_track": ("fourtrack.generated.tracks.ballasted_track",
         ('Timoshenko rail on pads on smeared sleepers on ballast on a '
         'Winkler subgrade (continuous Fig. 1b)')),
+    "ballasted_track_ground": ("fourtrack.generated.tracks.ballasted_track_ground",
+        ('Euler-Bernoulli rail on pads on smeared sleepers on a '
+        "ballast column on the ground (the soil's impedance at run " 'time)')),
     "rail_euler": ("fourtrack.generated.tracks.rail_euler",
         ('Euler-Bernoulli rail on a Kelvin-Voigt foundation (the ' "paper's eq. 43)")),
+    "rail_euler_ground": ("fourtrack.generated.tracks.rail_euler_ground",
+        ('Euler-Bernoulli beam resting directly on the ground (the '
+        "soil's impedance at run time)")),
     "rail_timoshenko": ("fourtrack.generated.tracks.rail_timoshenko",
         'Timoshenko rail on a Kelvin-Voigt foundation'),
     "slab_track": ("fourtrack.generated.tracks.slab_track",

@@ -83,3 +83,50 @@ def critical_speeds(module: ModuleType, params: Mapping[str, float], v_max: floa
         if np.all(hi - lo <= 1e-9 * hi):
             break
     return hi
+
+
+#: Positions (m, from the load; negative behind it) over which the amplification takes the
+#: largest deflection: at speed the deepest point falls behind the load.
+AMPLIFICATION_XI = np.linspace(-40.0, 40.0, 321)
+
+
+def amplification(track, speeds, xi: np.ndarray = AMPLIFICATION_XI, layer: int = 0
+                  ) -> np.ndarray:
+    """Dynamic amplification of a constant load moving at each speed (m/s) on a track with a
+    Kelvin–Voigt foundation: the largest deflection of ``layer`` over ``xi`` over the static
+    deflection under the load.  Exact (residues at ``Omega = 0``)."""
+    speeds = np.atleast_1d(np.asarray(speeds, dtype=float))
+    static = np.real(track.poles(np.zeros(1), 0.0).greens(np.zeros(1), layer)[0, 0])
+    out = np.empty(speeds.size)
+    for i, v in enumerate(speeds):      # one pole expansion per speed
+        out[i] = np.max(np.abs(np.real(track.poles(np.zeros(1), v).greens(xi, layer)[0])))
+    return out / static
+
+
+def amplification_peaks(curve, v_lo: float, v_hi: float, n_scan: int = 48,
+                        rtol: float = 1e-3) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Speeds of the local maxima of ``curve(speeds) -> amplification`` in ``[v_lo, v_hi]``.
+
+    ``n_scan`` geometric speeds, then every interior maximum refined by golden-section search
+    between its neighbours to ``rtol`` of the speed.  Returns the peak speeds (ascending) and
+    the scanned speeds and amplifications."""
+    v = np.geomspace(v_lo, v_hi, n_scan)
+    a = curve(v)
+    peaks = [i for i in range(1, n_scan - 1) if a[i] > a[i - 1] and a[i] >= a[i + 1]]
+    golden = (np.sqrt(5) - 1) / 2
+    found = []
+    for i in peaks:        # a few peaks, a dozen evaluations each
+        lo, hi = v[i - 1], v[i + 1]
+        x1, x2 = hi - golden * (hi - lo), lo + golden * (hi - lo)
+        f1, f2 = curve(np.array([x1, x2]))
+        while hi - lo > rtol * hi:
+            if f1 >= f2:
+                hi, x2, f2 = x2, x1, f1
+                x1 = hi - golden * (hi - lo)
+                f1 = curve(np.array([x1]))[0]
+            else:
+                lo, x1, f1 = x1, x2, f2
+                x2 = lo + golden * (hi - lo)
+                f2 = curve(np.array([x2]))[0]
+        found.append(0.5 * (lo + hi))
+    return np.array(sorted(found)), v, a

@@ -100,17 +100,18 @@ class SoilLayer:
         return float(self.shear_wave_speed * np.sqrt(brentq(f, 1e-6, 1 - 1e-12, xtol=1e-15)))
 
 
-def _moduli(layer: SoilLayer, omega: np.ndarray):
-    damp = 1 + 2j * layer.damping_ratio * np.sign(omega)
+def _moduli(layer: SoilLayer, sign: np.ndarray):
+    damp = 1 + 2j * layer.damping_ratio * sign
     return layer.lame_lambda * damp, layer.shear_modulus * damp
 
 
-def _fields(layer: SoilLayer, kappa: np.ndarray, omega: np.ndarray, z: float, decaying_only=False):
+def _fields(layer: SoilLayer, kappa: np.ndarray, omega: np.ndarray, z: float, decaying_only=False,
+            sign: np.ndarray | None = None):
     """``U(z)`` (..., 2, n) and ``T(z)`` (..., 2, n): displacements ``(u_x, u_z)`` and
     tractions ``(tau_xz, sigma_zz)`` per amplitude ``(A, C[, B, D])`` at depth ``z`` below the
     layer's top; the growing waves are written ``exp(nu (z - h))`` so that nothing
     overflows in a thick layer."""
-    lam, mu = _moduli(layer, omega)
+    lam, mu = _moduli(layer, np.sign(omega) if sign is None else sign)
     rho = layer.density
     nup = np.sqrt(kappa ** 2 - rho * omega ** 2 / (lam + 2 * mu))
     nus = np.sqrt(kappa ** 2 - rho * omega ** 2 / mu)
@@ -140,21 +141,21 @@ def _fields(layer: SoilLayer, kappa: np.ndarray, omega: np.ndarray, z: float, de
     return np.stack(cols_u, axis=-1), np.stack(cols_t, axis=-1)
 
 
-def layer_stiffness(layer: SoilLayer, kappa, omega) -> np.ndarray:
+def layer_stiffness(layer: SoilLayer, kappa, omega, sign=None) -> np.ndarray:
     """The layer's dynamic stiffness (..., 4, 4): forces on (top x, top z, bottom x, bottom
     z) per displacements there (N/m^2 per m)."""
     kappa, omega = np.broadcast_arrays(np.asarray(kappa, complex), np.asarray(omega, complex))
-    U0, T0 = _fields(layer, kappa, omega.real, 0.0)
-    Uh, Th = _fields(layer, kappa, omega.real, layer.thickness)
+    U0, T0 = _fields(layer, kappa, omega.real, 0.0, sign=sign)
+    Uh, Th = _fields(layer, kappa, omega.real, layer.thickness, sign=sign)
     disp = np.concatenate([U0, Uh], axis=-2)
     force = np.concatenate([-T0, Th], axis=-2)
     return np.linalg.solve(disp.swapaxes(-1, -2), force.swapaxes(-1, -2)).swapaxes(-1, -2)
 
 
-def half_space_stiffness(layer: SoilLayer, kappa, omega) -> np.ndarray:
+def half_space_stiffness(layer: SoilLayer, kappa, omega, sign=None) -> np.ndarray:
     """The half-space's dynamic stiffness (..., 2, 2) at its surface."""
     kappa, omega = np.broadcast_arrays(np.asarray(kappa, complex), np.asarray(omega, complex))
-    U0, T0 = _fields(layer, kappa, omega.real, 0.0, decaying_only=True)
+    U0, T0 = _fields(layer, kappa, omega.real, 0.0, decaying_only=True, sign=sign)
     return np.linalg.solve(U0.swapaxes(-1, -2), (-T0).swapaxes(-1, -2)).swapaxes(-1, -2)
 
 
@@ -165,18 +166,25 @@ def surface_flexibility(profile: Sequence[SoilLayer], kappa, omega) -> np.ndarra
         raise checks.InputValueError("surface_flexibility: the profile must end with the "
                                      "half-space (thickness = inf)")
     kappa, omega = np.broadcast_arrays(np.asarray(kappa, float), np.asarray(omega, float))
+    # omega = 0 is degenerate for the potentials (nu_p = nu_s): a frequency of 1e-4 of the
+    # slowest shear wave's at kappa changes H by ~1e-8 of itself (the static limit is reached
+    # like (omega / (kappa c_s))^2, tested)
+    # (the hysteretic damping keeps the sign of the true frequency: none at omega = 0)
+    sign = np.sign(omega)
+    floor = 1e-4 * kappa * min(layer.shear_wave_speed for layer in profile)
+    omega = np.where(np.abs(omega) < floor, np.where(omega < 0, -floor, floor), omega)
     n = len(profile) - 1
     K = np.zeros(kappa.shape + (2 * n + 2, 2 * n + 2), complex)
     for i, layer in enumerate(profile[:-1]):
-        K[..., 2 * i:2 * i + 4, 2 * i:2 * i + 4] += layer_stiffness(layer, kappa, omega)
-    K[..., 2 * n:, 2 * n:] += half_space_stiffness(profile[-1], kappa, omega)
+        K[..., 2 * i:2 * i + 4, 2 * i:2 * i + 4] += layer_stiffness(layer, kappa, omega, sign)
+    K[..., 2 * n:, 2 * n:] += half_space_stiffness(profile[-1], kappa, omega, sign)
     load = np.zeros(kappa.shape + (2 * n + 2,), complex)
     load[..., 1] = 1.0
     return np.linalg.solve(K, load[..., None])[..., 1, 0]
 
 
-def equivalent_stiffness(profile: Sequence[SoilLayer], k, omega, width: float,
-                         epsrel: float = 1e-6) -> np.ndarray:
+def equivalent_stiffness_quad(profile: Sequence[SoilLayer], k, omega, width: float,
+                              epsrel: float = 1e-6) -> np.ndarray:
     """The ground's dynamic stiffness under a track (N/m^2: force per unit length of track
     per metre of its mean deflection), at track wavenumbers ``k`` and frequencies ``omega``
     (broadcast against each other).
@@ -188,7 +196,8 @@ def equivalent_stiffness(profile: Sequence[SoilLayer], k, omega, width: float,
 
     ``sinc(u) = sin(u) / u`` (the load's transform across the strip, and the average over it).
     This is the stiffness of the whole strip; a half-track model (one rail) rests on half of
-    it.  Accuracy: ``scipy.integrate.quad_vec`` on ``0 <= k_y <= 200 / b`` to ``epsrel`` of
+    it.  The independent second method beside :func:`equivalent_stiffness` (which it checks).
+    Accuracy: ``scipy.integrate.quad_vec`` on ``0 <= k_y <= 200 / b`` to ``epsrel`` of
     the largest value (the Rayleigh wavenumbers breakpoints), beyond it the static asymptote
     ``H ~ (1 - nu) / (mu k_y)`` of the top layer in closed form; the whole agrees with a
     brute-force quadrature out to ``2000 / b`` to 1e-6 (``tests/test_ground.py``).  Slow for
@@ -197,16 +206,17 @@ def equivalent_stiffness(profile: Sequence[SoilLayer], k, omega, width: float,
     """
     from scipy import integrate
 
-    b = 0.5 * checks.real("equivalent_stiffness", "width", width, "m")
+    b = 0.5 * checks.real("equivalent_stiffness_quad", "width", width, "m")
     if not b > 0:
-        raise checks.InputValueError(f"equivalent_stiffness: width = {width!r} m must be > 0")
+        raise checks.InputValueError(f"equivalent_stiffness_quad: width = {width!r} m must "
+                                     "be > 0")
     k, omega = np.broadcast_arrays(np.asarray(k, float), np.asarray(omega, float))
     from . import resources
 
     # every integrand evaluation holds the assembled (2 n + 2)^2 system of every point, a few
     # times over; quad_vec keeps up to ~50 such evaluations of its intervals
     dofs = 2 * len(profile)
-    resources.check("equivalent_stiffness", resources.BASELINE + 16.0 * k.size * (4 * dofs ** 2
+    resources.check("equivalent_stiffness_quad", resources.BASELINE + 16.0 * k.size * (4 * dofs ** 2
                                                                                  + 100),
                     {"points": f"{k.size} (k x omega)", "soil layers": f"{len(profile)}"},
                     "Use fewer wavenumbers or frequencies per call.")
@@ -233,3 +243,255 @@ def equivalent_stiffness(profile: Sequence[SoilLayer], k, omega, width: float,
     tail = (1 - top.poisson_ratio) / (top.shear_modulus * (1 + 2j * top.damping_ratio
                                                            * np.sign(wf))) / (4 * b ** 2 * K ** 2)
     return (np.pi / (inner + tail)).reshape(shape)
+
+
+#: Gauss–Legendre nodes on each panel of the strip integral.
+STRIP_ORDER = 4
+#: The table's lowest wavenumber (rad/m): a wavelength of 6000 km.
+KAPPA_MIN = 1e-6
+#: Table points per unit of ``log kappa`` everywhere, and per unit of ``log kappa`` times
+#: ``xi`` in the band of the ground's free waves (``xi`` the least damping ratio, >= 1e-3).
+BASE_DENSITY, WAVE_DENSITY = 12.0, 5.0
+#: ``sinc^2(k_y b)`` is integrated on panels ``0.5 / b`` wide out to ``STRIP_EXTENT / b``;
+#: beyond, its mean ``1 / (2 b^2 k_y^2)`` is used (the rest oscillates to ~(b k_y)^-3).
+STRIP_EXTENT = 80.0
+_CHUNK = 65536          # values per batched evaluation (bounded temporaries)
+
+
+def _wave_band(profile: Sequence[SoilLayer], omega_abs: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Wavenumbers between which the ground's free waves (poles and branch points of
+    ``H_zz``) lie: from the fastest P wave's to below the slowest shear wave's (a Rayleigh
+    wave is slower than its shear wave, by at most 0.6 for any Poisson ratio >= -1)."""
+    c_fast = max(layer.pressure_wave_speed for layer in profile)
+    c_slow = min(layer.shear_wave_speed for layer in profile)
+    return omega_abs / (1.25 * c_fast), omega_abs / (0.4 * c_slow)
+
+
+@dataclass(frozen=True)
+class FlexibilityTable:
+    """``kappa H_zz(kappa, |omega_r|)`` tabulated on wavenumbers that resolve it, per frequency.
+
+    Each row ``r`` holds the nodes ``kappa`` (rad/m, ascending, from :data:`KAPPA_MIN` to
+    beyond the free waves, the layers' scale and the strip's ``STRIP_EXTENT / b``) and, on
+    every interval between them, the cubic through the four nearest nodes in ``log kappa``
+    (powers of ``log kappa - origin``, highest first).  The nodes follow a density (points
+    per unit ``log kappa``): :data:`BASE_DENSITY` everywhere plus ``WAVE_DENSITY / xi`` in the
+    band of the free waves, whose peaks are ``~ xi kappa`` wide.  Every row has as many nodes
+    as the densest needs.
+    """
+
+    omega: np.ndarray        # (R,) |omega| rad/s, ascending
+    kappa: np.ndarray        # (R, N)
+    origin: np.ndarray       # (R, N-1)
+    coef: np.ndarray         # (R, N-1, 4)
+
+    @classmethod
+    def build(cls, profile: Sequence[SoilLayer], width: float, omega: np.ndarray
+              ) -> FlexibilityTable:
+        """The table at the frequencies ``|omega|`` (rad/s; ascending, distinct) for a
+        contact ``width`` (m)."""
+        from . import resources
+
+        b = 0.5 * width
+        w = np.abs(np.asarray(omega, float).reshape(-1))
+        if w.size > 1 and not np.all(np.diff(w) > 0):
+            raise ValueError("FlexibilityTable.build: |omega| must be ascending and distinct")
+        xi = max(min(layer.damping_ratio for layer in profile), 1e-3)
+        lo, hi = _wave_band(profile, w)
+        top = profile[0]
+        k_max = np.maximum(np.maximum(1.5 * STRIP_EXTENT / b, 4.0 * hi),
+                           20.0 / top.thickness if np.isfinite(top.thickness) else 0.0)
+        u = np.linspace(0.0, 1.0, 4001)
+        x0 = np.log(KAPPA_MIN)
+        span = np.log(k_max)[:, None] - x0                            # (R, 1)
+        kap = np.exp(x0 + span * u)                                   # (R, U)
+        band = (kap >= lo[:, None]) & (kap <= hi[:, None])
+        density = (BASE_DENSITY + WAVE_DENSITY / xi * band) * span
+        S = np.concatenate([np.zeros((w.size, 1)), np.cumsum(
+            0.5 * (density[:, 1:] + density[:, :-1]) * np.diff(u), axis=1)], axis=1)
+        n = max(int(np.ceil(S[:, -1].max())) + 1, 4) if w.size else 4
+        dofs = 2 * len(profile)
+        resources.check("the ground's flexibility table", resources.BASELINE + 16.0 * min(
+            w.size * n, _CHUNK) * (4 * dofs ** 2 + 60) + 16.0 * w.size * n * 8,
+            {"frequencies": f"{w.size}", "wavenumbers per frequency": f"{n}"},
+            "Use fewer frequencies, or a soil damping ratio that is not tiny.")
+        # invert every row's cumulative density at once: rows offset by 2 keep the
+        # concatenated abscissae ascending
+        rows = 2.0 * np.arange(w.size)[:, None]
+        target = (np.linspace(0.0, 1.0, n)[None, :] + rows).ravel()
+        u_nodes = np.interp(target, (S / S[:, -1:] + rows).ravel(),
+                            np.broadcast_to(u, S.shape).ravel()).reshape(w.size, n)
+        xn = x0 + span * u_nodes
+        kappa = np.exp(xn)
+        values = np.empty_like(kappa, dtype=complex)
+        flat_k, flat_w, flat_v = kappa.reshape(-1), np.repeat(w, n), values.reshape(-1)
+        for s in range(0, flat_k.size, _CHUNK):
+            sl = slice(s, s + _CHUNK)
+            flat_v[sl] = flat_k[sl] * surface_flexibility(profile, flat_k[sl], flat_w[sl])
+        # the cubic through nodes j0 .. j0 + 3 on interval i (j0 = i - 1, kept inside), in
+        # Newton's divided differences, then as powers of y = log kappa - x_j0
+        j0 = np.clip(np.arange(n - 1) - 1, 0, n - 4)
+        X = np.stack([xn[:, j0 + m] for m in range(4)], axis=-1)      # (R, N-1, 4)
+        F = np.stack([values[:, j0 + m] for m in range(4)], axis=-1)
+        d1 = (F[..., 1:] - F[..., :-1]) / (X[..., 1:] - X[..., :-1])
+        d2 = (d1[..., 1:] - d1[..., :-1]) / (X[..., 2:] - X[..., :-2])
+        d3 = (d2[..., 1:] - d2[..., :-1]) / (X[..., 3:] - X[..., :-3])
+        a, c = X[..., 1] - X[..., 0], X[..., 2] - X[..., 0]
+        f0, f1, f2, f3 = F[..., 0], d1[..., 0], d2[..., 0], d3[..., 0]
+        coef = np.stack([f3, f2 - (a + c) * f3, f1 - a * f2 + a * c * f3, f0], axis=-1)
+        return cls(w, kappa, X[..., 0], coef)
+
+
+def _strip_integral(table: FlexibilityTable, rows: np.ndarray, k: np.ndarray, b: float
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """``int_0^Y H(sqrt(k^2 + k_y^2)) s(k_y) dk_y`` and ``Y`` (the table's end) for the
+    points ``(k, row)``; ``s = sinc^2(k_y b)`` out to ``STRIP_EXTENT / b``, its mean beyond.
+
+    Panels: the images in ``k_y`` of the table's intervals above ``|k|`` (on each, ``H`` is
+    that interval's cubic), split by a uniform ``k_y`` grid ``0.5 / b`` apart out to
+    ``STRIP_EXTENT / b`` (the ``sinc^2``'s scale); ``STRIP_ORDER`` Gauss–Legendre nodes on
+    each.  Points go in chunks sorted by ``|k|``, so that intervals below all of a chunk's
+    ``|k|`` (whose images are empty) are skipped.
+    """
+    t, wg = np.polynomial.legendre.leggauss(STRIP_ORDER)
+    n = table.kappa.shape[1]
+    y_sinc = STRIP_EXTENT / b
+    m = int(np.ceil(2.0 * STRIP_EXTENT))
+    uniform = y_sinc * np.arange(1, m + 1) / m                       # ends at y_sinc
+    kabs = np.abs(k)
+    out = np.empty(k.size, complex)
+    top = np.empty(k.size)
+    order = np.argsort(kabs, kind="stable")
+    step = max(1, _CHUNK // ((n + m) * STRIP_ORDER))
+    for s in range(0, k.size, step):
+        idx = order[s:s + step]
+        kk, rr = kabs[idx][:, None], rows[idx]
+        nodes = table.kappa[rr]
+        first = max(int(np.min(np.sum(nodes <= kk, axis=1))) - 1, 0)
+        image = np.sqrt(np.maximum(nodes[:, first:], kk) ** 2 - kk ** 2)    # (P, N')
+        # the uniform edges inside each point's range only (else they would pile up at Y)
+        extra = np.minimum(np.broadcast_to(uniform, (kk.shape[0], m)), image[:, -1:])
+        edges = np.concatenate([image, extra], axis=1)
+        flag = np.concatenate([np.ones(image.shape, np.int64), np.zeros(extra.shape, np.int64)],
+                              axis=1)
+        sort = np.argsort(edges, axis=1, kind="stable")
+        edges = np.take_along_axis(edges, sort, axis=1)
+        # the table interval of each panel: the image edges at or below its start, less one
+        interval = first + np.clip(np.cumsum(np.take_along_axis(flag, sort, axis=1),
+                                             axis=1)[:, :-1] - 1, 0, n - 2 - first)
+        half = 0.5 * (edges[:, 1:] - edges[:, :-1])
+        mid = 0.5 * (edges[:, 1:] + edges[:, :-1])
+        ky = mid[..., None] + half[..., None] * t
+        kap = np.maximum(np.sqrt(kk[..., None] ** 2 + ky ** 2), KAPPA_MIN)
+        y = np.log(kap) - table.origin[rr[:, None], interval][..., None]
+        c = table.coef[rr[:, None], interval]                        # (P, panels, 4)
+        p = c[..., 0:1] * y + c[..., 1:2]
+        p = p * y + c[..., 2:3]
+        p = p * y + c[..., 3:4]
+        u = b * ky + 1e-150        # > 0: the nodes of an empty panel at k_y = 0 weigh 0
+        s2 = np.where((mid < y_sinc)[..., None], (np.sin(u) / u) ** 2, 0.5 / (u * u))
+        out[idx] = np.einsum("pig,pig->p", p, s2 * half[..., None] * wg / kap)
+        top[idx] = edges[:, -1]
+    return out, top
+
+
+def equivalent_stiffness(profile: Sequence[SoilLayer], k, omega, width: float,
+                         table: FlexibilityTable | None = None) -> np.ndarray:
+    """The ground's dynamic stiffness under a track (N/m^2: force per unit length of track
+    per metre of its mean deflection), at track wavenumbers ``k`` (rad/m) and frequencies
+    ``omega`` (rad/s), broadcast against each other.
+
+    A load ``q(x)`` spread evenly over the contact width ``width = 2 b`` (m) deflects the strip
+    on average by ``q / K_g`` with (Sheng, Jones & Thompson 1999)
+
+        1 / K_g(k, omega) = 1/pi int_0^inf H_zz(sqrt(k^2 + k_y^2), omega) sinc^2(k_y b) dk_y,
+
+    ``sinc(u) = sin(u) / u``.  This is the stiffness of the whole strip; a half-track model (one
+    rail) rests on half of it.  ``K_g(-k, omega) = K_g(k, omega)`` and ``K_g(k, -omega) =
+    conj K_g(k, omega)``; as ``k, omega -> 0`` it vanishes like ``1 / log(1 / k)`` (a line
+    load on a half-space has no finite static deflection).
+
+    ``H_zz`` is evaluated once per distinct ``|omega|`` on a :class:`FlexibilityTable` (pass
+    one built for these frequencies to reuse it) and the integral taken over the images of its
+    intervals; beyond the table the static asymptote of the top layer in closed form.
+    Accuracy: within 1e-5 of :func:`equivalent_stiffness_quad` (adaptive quadrature to 1e-8)
+    over wavenumbers 0.01 to 30 rad/m and frequencies 0.5 to 200 Hz on a layered soil with 2 %
+    damping (``tests/test_ground.py``); the table resolves the peaks of the ground's free
+    waves in proportion to the soil's least damping ratio, so a soil with less than 0.1 %
+    damping is integrated as if it had 0.1 % (coarser, not refused).
+    """
+    b = 0.5 * checks.real("equivalent_stiffness", "width", width, "m")
+    if not (np.isfinite(b) and b > 0):
+        raise checks.InputValueError(f"equivalent_stiffness: width = {width!r} m must be a "
+                                     "finite number > 0")
+    k, omega = np.broadcast_arrays(np.asarray(k, float), np.asarray(omega, float))
+    w_abs = np.abs(omega).reshape(-1)
+    if table is None:
+        table = FlexibilityTable.build(profile, 2 * b, np.unique(w_abs))
+    rows = np.searchsorted(table.omega, w_abs)
+    rows = np.clip(rows, 0, table.omega.size - 1)
+    if not np.array_equal(table.omega[rows], w_abs):
+        raise ValueError("equivalent_stiffness: the table was not built for these frequencies")
+    inner, Y = _strip_integral(table, rows, k.reshape(-1), b)
+    top = profile[0]
+    tail = (1 - top.poisson_ratio) / (top.shear_modulus * (
+        1 + 2j * top.damping_ratio * np.sign(w_abs))) / (4 * b ** 2 * Y ** 2)
+    K = np.pi / (inner + tail)
+    K = np.where(omega.reshape(-1) < 0, np.conj(K), K)
+    return K.reshape(k.shape)
+
+
+def _undamped(profile: Sequence[SoilLayer]) -> list[SoilLayer]:
+    from dataclasses import replace
+
+    return [replace(layer, damping_ratio=0.0) for layer in profile]
+
+
+def fundamental_mode(profile: Sequence[SoilLayer], omega) -> np.ndarray:
+    """Phase velocity (m/s) of the ground's fundamental surface wave (the generalised Rayleigh
+    wave of the undamped profile) at the frequencies ``omega`` (rad/s, > 0); NaN where the
+    profile has no such wave.
+
+    The waves trapped at the surface are the real wavenumbers ``kappa > omega / c_s`` (of the
+    half-space, so that nothing radiates into it) where ``1 / H_zz(kappa, omega)``, real there,
+    vanishes; the fundamental is the largest (the slowest wave).  The search runs up to
+    ``omega / (0.4 c_s)`` of the slowest layer on 600 geometric points, every sign change
+    refined by bisection to 1e-12; a sign change where ``1 / H_zz`` grows instead (a zero of
+    ``H_zz``) is discarded.  For a homogeneous half-space it is the Rayleigh wave speed.
+    """
+    w = np.atleast_1d(np.asarray(omega, dtype=float))
+    if w.ndim != 1 or not np.all(np.isfinite(w) & (w > 0)):
+        raise checks.InputValueError("fundamental_mode: omega must be a 1-D array of "
+                                     "frequencies > 0 (rad/s)")
+    prof = _undamped(profile)
+    c_half = prof[-1].shear_wave_speed
+    c_slow = min(layer.shear_wave_speed for layer in prof)
+    lo, hi = w / c_half * (1 + 1e-9), w / (0.4 * c_slow)
+    u = np.linspace(0.0, 1.0, 600)
+    kap = lo[:, None] * (hi / lo)[:, None] ** u                     # (n_omega, 600)
+
+    def g(kappa, freq):
+        return np.real(1.0 / surface_flexibility(prof, kappa, freq))
+
+    val = g(kap, w[:, None])
+    change = np.sign(val[:, 1:]) * np.sign(val[:, :-1]) < 0
+    out = np.full(w.size, np.nan)
+    rows, cols = np.nonzero(change)
+    a, b = kap[rows, cols], kap[rows, cols + 1]
+    ga, gb = val[rows, cols], val[rows, cols + 1]
+    wr = w[rows]
+    for _ in range(60):
+        mid = 0.5 * (a + b)
+        gm = g(mid, wr)
+        left = np.sign(gm) == np.sign(ga)
+        a, ga = np.where(left, mid, a), np.where(left, gm, ga)
+        b, gb = np.where(left, b, mid), np.where(left, gb, gm)
+        if np.all(b - a <= 1e-12 * b):
+            break
+    root = 0.5 * (a + b)
+    # a root of 1/H has |1/H| falling towards it; at a zero of H it grows without bound
+    true = np.abs(g(root, wr)) < np.minimum(np.abs(val[rows, cols]), np.abs(val[rows, cols + 1]))
+    slowest = np.full(w.size, np.inf)
+    np.minimum.at(slowest, rows[true], wr[true] / root[true])
+    out[np.isfinite(slowest)] = slowest[np.isfinite(slowest)]
+    return out

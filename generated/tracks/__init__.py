@@ -3,5 +3,5 @@
 # package: generated.tracks (declaration hash -)
 # Regenerate with `fourtrack generate`; CI runs `fourtrack generate --check`.
 # ----------------------------------------------------------------------------
-"""Generated track modules: ballasted_track, rail_euler, rail_timoshenko, slab_track,
-slab_track_hbl."""
+"""Generated track modules: ballasted_track, ballasted_track_ground, rail_euler,
+rail_euler_ground, rail_timoshenko, slab_track, slab_track_hbl."""
