@@ -246,12 +246,14 @@ def equivalent_stiffness_quad(profile: Sequence[SoilLayer], k, omega, width: flo
 
 
 #: Gauss–Legendre nodes on each panel of the strip integral.
-STRIP_ORDER = 4
+STRIP_ORDER = 3
 #: The table's lowest wavenumber (rad/m): a wavelength of 6000 km.
 KAPPA_MIN = 1e-6
 #: Table points per unit of ``log kappa`` everywhere, and per unit of ``log kappa`` times
 #: ``xi`` in the band of the ground's free waves (``xi`` the least damping ratio, >= 1e-3).
-BASE_DENSITY, WAVE_DENSITY = 12.0, 5.0
+BASE_DENSITY, WAVE_DENSITY = 12.0, 10.0
+#: The fraction of that density in the waves' near field, beyond the slowest Rayleigh wave.
+NEAR_FIELD = 0.3
 #: ``sinc^2(k_y b)`` is integrated on panels ``0.5 / b`` wide out to ``STRIP_EXTENT / b``;
 #: beyond, its mean ``1 / (2 b^2 k_y^2)`` is used (the rest oscillates to ~(b k_y)^-3).
 STRIP_EXTENT = 80.0
@@ -260,11 +262,13 @@ _CHUNK = 65536          # values per batched evaluation (bounded temporaries)
 
 def _wave_band(profile: Sequence[SoilLayer], omega_abs: np.ndarray) -> tuple[np.ndarray, ...]:
     """Wavenumbers between which the ground's free waves (poles and branch points of
-    ``H_zz``) lie: from the fastest P wave's to below the slowest shear wave's (a Rayleigh
-    wave is slower than its shear wave, by at most 0.6 for any Poisson ratio >= -1)."""
+    ``H_zz``) lie: from the fastest P wave's to the slowest shear wave's over 0.8 (a Rayleigh
+    wave is slower than its shear wave, by 0.87 .. 0.96 for Poisson ratios 0 .. 0.5); and
+    the end of their near field, at the slowest shear wave's over 0.4."""
     c_fast = max(layer.pressure_wave_speed for layer in profile)
     c_slow = min(layer.shear_wave_speed for layer in profile)
-    return omega_abs / (1.25 * c_fast), omega_abs / (0.4 * c_slow)
+    return (omega_abs / (1.25 * c_fast), omega_abs / (0.8 * c_slow),
+            omega_abs / (0.4 * c_slow))
 
 
 @dataclass(frozen=True)
@@ -286,10 +290,10 @@ class FlexibilityTable:
     coef: np.ndarray         # (R, N-1, 4)
 
     @classmethod
-    def build(cls, profile: Sequence[SoilLayer], width: float, omega: np.ndarray
-              ) -> FlexibilityTable:
+    def build(cls, profile: Sequence[SoilLayer], width: float, omega: np.ndarray,
+              k_max: float = 0.0) -> FlexibilityTable:
         """The table at the frequencies ``|omega|`` (rad/s; ascending, distinct) for a
-        contact ``width`` (m)."""
+        contact ``width`` (m), serving track wavenumbers up to ``k_max`` (rad/m)."""
         from . import resources
 
         b = 0.5 * width
@@ -297,16 +301,18 @@ class FlexibilityTable:
         if w.size > 1 and not np.all(np.diff(w) > 0):
             raise ValueError("FlexibilityTable.build: |omega| must be ascending and distinct")
         xi = max(min(layer.damping_ratio for layer in profile), 1e-3)
-        lo, hi = _wave_band(profile, w)
+        lo, hi, near = _wave_band(profile, w)
         top = profile[0]
-        k_max = np.maximum(np.maximum(1.5 * STRIP_EXTENT / b, 4.0 * hi),
-                           20.0 / top.thickness if np.isfinite(top.thickness) else 0.0)
+        reach = max(1.5 * STRIP_EXTENT / b, 4.0 * float(k_max),
+                    20.0 / top.thickness if np.isfinite(top.thickness) else 0.0)
+        k_max = np.maximum(reach, 4.0 * near)
         u = np.linspace(0.0, 1.0, 4001)
         x0 = np.log(KAPPA_MIN)
         span = np.log(k_max)[:, None] - x0                            # (R, 1)
         kap = np.exp(x0 + span * u)                                   # (R, U)
         band = (kap >= lo[:, None]) & (kap <= hi[:, None])
-        density = (BASE_DENSITY + WAVE_DENSITY / xi * band) * span
+        skirt = (kap > hi[:, None]) & (kap <= near[:, None])
+        density = (BASE_DENSITY + WAVE_DENSITY / xi * (band + NEAR_FIELD * skirt)) * span
         S = np.concatenate([np.zeros((w.size, 1)), np.cumsum(
             0.5 * (density[:, 1:] + density[:, :-1]) * np.diff(u), axis=1)], axis=1)
         n = max(int(np.ceil(S[:, -1].max())) + 1, 4) if w.size else 4
@@ -426,8 +432,12 @@ def equivalent_stiffness(profile: Sequence[SoilLayer], k, omega, width: float,
                                      "finite number > 0")
     k, omega = np.broadcast_arrays(np.asarray(k, float), np.asarray(omega, float))
     w_abs = np.abs(omega).reshape(-1)
+    k_abs = float(np.max(np.abs(k))) if k.size else 0.0
     if table is None:
-        table = FlexibilityTable.build(profile, 2 * b, np.unique(w_abs))
+        table = FlexibilityTable.build(profile, 2 * b, np.unique(w_abs), k_abs)
+    if k_abs > 0.5 * float(table.kappa[:, -1].min()):
+        raise ValueError(f"equivalent_stiffness: |k| = {k_abs:g} rad/m is beyond the table's "
+                         "reach: build it with k_max >= the largest |k|")
     rows = np.searchsorted(table.omega, w_abs)
     rows = np.clip(rows, 0, table.omega.size - 1)
     if not np.array_equal(table.omega[rows], w_abs):

@@ -11,13 +11,15 @@ are taken by quadrature over real wavenumbers.  ``f(-k, -omega) = conj f(k, omeg
 loads give real displacements), so one half line suffices: Gauss–Legendre rules of order
 :data:`QUAD_ORDER` on geometric panels (ratio :data:`QUAD_RATIO`) from :data:`K_LO` to
 :data:`K_HI` rad/m; beyond ``K_HI`` the bending stiffness makes ``f ~ k^-4``, and the tail
-``f(K_HI) K_HI / 3`` is added; below ``K_LO`` ``f`` grows only like ``log(1 / k)`` (a line load
-on the ground), and ``K_LO f(K_LO)`` is added.  For a moving constant load (``Omega = 0``,
+``f(K_HI) K_HI / 3`` is added; below ``K_LO`` ``f`` grows only like ``A + B log(1 / k)`` (a line
+load on the ground), and ``K_LO (f(K_LO) + B)`` is added, ``B`` from ``f`` at ``K_LO`` and ``10
+K_LO``.  For a moving constant load (``Omega = 0``,
 ``omega = -v k``) the nodes are placed in the frequency the ground sees, ``s = v k``, on one
 grid for all speeds, so that one :class:`~fourtrack.runtime.ground.FlexibilityTable` serves a
-whole amplification curve.  Accuracy: within 1e-6 of an adaptive quadrature (QUADPACK, on the
-same ground stiffness) at rest and at speed (``tests/test_ground.py``); the ground stiffness
-itself is accurate to ~1e-5.
+whole amplification curve.  Accuracy: the rule is converged to ~1e-9 (halving the panels);
+against QUADPACK over ``k`` with the ground stiffness built afresh at every wavenumber, 3e-7
+of the largest deflection for a moving load near the critical speed and 9e-6 for the
+receptance at rest (``tests/test_track_on_ground.py``): the ground stiffness's own ~1e-5.
 """
 
 from __future__ import annotations
@@ -33,7 +35,21 @@ from .track import Track
 #: Gauss–Legendre order and panel ratio of the wavenumber quadrature.
 QUAD_ORDER, QUAD_RATIO = 6, 1.06
 #: The quadrature's wavenumber range (rad/m).
-K_LO, K_HI = 1e-4, 40.0
+K_LO, K_HI = 1e-6, 40.0
+
+
+def _ends(a: np.ndarray, c: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The wavenumbers at which the tails need the kernel: ``a``, a ``c > a`` near it, ``b``."""
+    return np.stack(np.broadcast_arrays(a, c, b), axis=-1)
+
+
+def _tails(f: np.ndarray, k: np.ndarray, xi: np.ndarray, phase) -> np.ndarray:
+    """``int_0^a + int_b^inf`` of ``f(k) phase(k xi)`` from ``f`` at ``k = (a, c, b)`` (last
+    axis): ``a (f(a) + B)`` with ``f ~ A + B log(1 / k)`` below ``a`` (``B`` from ``f(a)`` and
+    ``f(c)``), and ``f(b) b / 3`` with ``f ~ k^-4`` above ``b``."""
+    a, c, b = (k[..., i:i + 1] for i in range(3))
+    slope = (f[..., 0:1] - f[..., 1:2]) / np.log(c / a)
+    return a * (f[..., 0:1] + slope) * phase(a * xi) + b / 3 * f[..., 2:3] * phase(b * xi)
 
 
 class GroundError(checks.InputValueError):
@@ -87,8 +103,10 @@ class TrackOnGround:
         return ratios[layer] / d1
 
     def table(self, omega: np.ndarray) -> ground.FlexibilityTable:
+        """The ground's flexibility table at the frequencies ``|omega|`` for the quadrature's
+        wavenumbers (up to ``K_HI``)."""
         return ground.FlexibilityTable.build(self.soil.layers, self.contact_width,
-                                             np.unique(np.abs(omega)))
+                                             np.unique(np.abs(omega)), K_HI)
 
 
 def _xi(xi) -> np.ndarray:
@@ -107,14 +125,11 @@ def receptance_at_rest(tg: TrackOnGround, Omega, xi=0.0, layer: int = 0) -> np.n
     Omega = checks.frequencies("receptance_at_rest", Omega)
     xi = _xi(xi)
     k, wk, _ = _panels(K_LO, K_HI)
-    ends = np.array([K_LO, K_HI])
     table = tg.table(Omega)
-    kk = np.concatenate([k, ends])
-    f = tg.kernel(kk[None, :], Omega[:, None], layer, table)
-    body = (f[:, :-2] * wk) @ np.cos(np.outer(k, xi))
-    tails = (K_LO * f[:, -2:-1] * np.cos(K_LO * xi) + K_HI / 3 * f[:, -1:]
-             * np.cos(K_HI * xi))
-    return (body + tails) / np.pi
+    ends = _ends(np.array(K_LO), np.array(10 * K_LO), np.array(K_HI))
+    f = tg.kernel(np.concatenate([k, ends])[None, :], Omega[:, None], layer, table)
+    body = (f[:, :-3] * wk) @ np.cos(np.outer(k, xi))
+    return (body + _tails(f[:, -3:], ends, xi, np.cos)) / np.pi
 
 
 @dataclass(frozen=True)
@@ -149,15 +164,15 @@ def static_deflection(tg: TrackOnGround, xi=0.0, layer: int = 0, quasi_static: b
     crawling along deflects the damped soil less, by about ``1 - Re 1 / (1 + 2 i xi)``)."""
     xi = _xi(xi)
     k, wk, _ = _panels(K_LO, K_HI)
-    kk = np.concatenate([k, [K_LO, K_HI]])
+    ends = _ends(np.array(K_LO), np.array(10 * K_LO), np.array(K_HI))
+    kk = np.concatenate([k, ends])
     if quasi_static:
         omega, table = np.full(kk.shape, -QUASI_STATIC), tg.table(np.array([QUASI_STATIC]))
     else:
         omega = np.zeros(kk.shape)
         table = grid.table if grid is not None else tg.table(np.zeros(1))
     f = tg.kernel(kk, omega, layer, table)
-    w = ((f[:-2] * wk) @ np.cos(np.outer(k, xi)) + K_LO * f[-2] * np.cos(K_LO * xi)
-         + K_HI / 3 * f[-1] * np.cos(K_HI * xi))
+    w = (f[:-3] * wk) @ np.cos(np.outer(k, xi)) + _tails(f[-3:], ends, xi, np.cos)
     return np.real(w) / np.pi
 
 
@@ -183,15 +198,18 @@ def moving_load(tg: TrackOnGround, speeds, xi=0.0, layer: int = 0,
             1 + 1e-12):
         raise ValueError("moving_load: the speed grid does not cover these speeds")
     # per speed, the panels that meet K_LO <= s / v <= K_HI (whole panels: exact rules)
-    lo = np.searchsorted(grid.edges, vm * K_LO, side="right") - 1
-    hi = np.searchsorted(grid.edges, vm * K_HI, side="left")
+    last = grid.edges.size - 1
+    lo = np.clip(np.searchsorted(grid.edges, vm * K_LO, side="right") - 1, 0, last - 1)
+    hi = np.clip(np.searchsorted(grid.edges, vm * K_HI, side="left"), lo + 1, last)
     use = (grid.panel[None, :] >= lo[:, None]) & (grid.panel[None, :] < hi[:, None])
     rows, cols = np.nonzero(use)
     k = grid.s[cols] / vm[rows]
     # the ends of each speed's range, for the tails
-    k_a, k_b = grid.edges[lo] / vm, grid.edges[hi] / vm
-    kk = np.concatenate([k, k_a, k_b])
-    ss = np.concatenate([grid.s[cols], grid.edges[lo], grid.edges[hi]])
+    # the tails' points in s: each range's ends and the first node of its first panel
+    first = grid.s[np.searchsorted(grid.panel, lo)]
+    ends = _ends(grid.edges[lo], first, grid.edges[hi])           # (speeds, 3)
+    kk = np.concatenate([k, (ends / vm[:, None]).ravel()])
+    ss = np.concatenate([grid.s[cols], ends.ravel()])
     f = tg.kernel(kk, -ss, layer, grid.table)
     n = k.size
     body = np.zeros((vm.size, xi.size), complex)
@@ -200,8 +218,8 @@ def moving_load(tg: TrackOnGround, speeds, xi=0.0, layer: int = 0,
     for i in range(vm.size):        # per speed: (nodes) @ (nodes, xi), bounded memory
         sl = slice(starts[i], starts[i + 1])
         body[i] = fw[sl] @ np.exp(1j * np.outer(k[sl], xi))
-    fa, fb = f[n:n + vm.size], f[n + vm.size:]
-    tails = (k_a * fa)[:, None] + (k_b / 3 * fb)[:, None] * np.exp(1j * np.outer(k_b, xi))
+    tails = _tails(f[n:].reshape(vm.size, 3), ends / vm[:, None], xi,
+                   lambda u: np.exp(1j * u))
     out[moving] = np.real(body + tails) / np.pi
     return out
 

@@ -8,6 +8,7 @@ import pytest
 from test_receptance import ballasted
 
 from fourtrack.generated import registry
+from fourtrack.runtime.models import load_track
 from fourtrack.runtime.receptance import pole_expansion
 from fourtrack.runtime.track import Track
 
@@ -22,7 +23,11 @@ def catalog_track(name: str) -> Track:
 
 
 def test_every_catalog_track_is_covered():
-    assert set(PRESETS) == set(registry.TRACKS)
+    """Every track with a Kelvin–Voigt foundation (those on a run-time impedance, the
+    ground, have no poles: tests/test_track_on_ground.py)."""
+    rational = {name for name in registry.TRACKS
+                if load_track(name).FOUNDATION != "impedance"}
+    assert set(PRESETS) == rational and len(rational) < len(registry.TRACKS)
 
 
 @pytest.mark.parametrize("name", sorted(PRESETS))

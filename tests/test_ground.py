@@ -147,18 +147,20 @@ def test_soil_files_presets_and_their_alternative_keys(tmp_path):
 
 
 def test_equivalent_stiffness_against_brute_force_quadrature():
-    """K_g of the layered profile 3 under a 3 m wide track at a low and a high (k, omega):
-    against QUADPACK on split intervals to 1e-10 out to 2000 / b with the static tail beyond
-    (the routine integrates to 200 / b): within its stated 1e-6 (seen 1e-8 .. 7e-8)."""
+    """K_g of the layered profile 3 (5 % damping) under a 3 m wide track at a low, a middle
+    and a high (k, omega): QUADPACK on split intervals to 1e-10 out to 2000 / b with the static
+    tail beyond.  The tabulated routine within its stated 1e-5 (seen 3e-7 .. 2e-6), the
+    adaptive one within its 1e-6."""
     from scipy import integrate
 
-    from fourtrack.runtime.ground import equivalent_stiffness
+    from fourtrack.runtime.ground import equivalent_stiffness, equivalent_stiffness_quad
     from fourtrack.runtime.soil import load_soil
 
     prof = load_soil("mezher_profile_3").layers
-    k = np.array([0.05, 2.0])
-    w = 2 * np.pi * np.array([2.0, 30.0])
-    got = equivalent_stiffness(prof, k, w, 3.0)
+    k = np.array([0.05, 2.0, 12.0])
+    w = 2 * np.pi * np.array([2.0, 30.0, 150.0])
+    fast = equivalent_stiffness(prof, k, w, 3.0)
+    adaptive = equivalent_stiffness_quad(prof, k[:2], w[:2], 3.0)
     b, top = 1.5, prof[0]
     far = 2000 / b
     for i in range(k.size):
@@ -166,12 +168,117 @@ def test_equivalent_stiffness_against_brute_force_quadrature():
             return (surface_flexibility(prof, np.sqrt(k[i] ** 2 + ky ** 2), w[i])
                     * np.sinc(ky * b / np.pi) ** 2)
         edges = [0.0, 1 / b, 10 / b, 200 / b, far]
+        if i == 2:     # the ground's waves at 150 Hz: kappa = 3 .. 32 rad/m
+            edges = sorted(edges + [2.0, 6.0, 12.0, 20.0, 40.0])
         inner = sum(integrate.quad(f, lo, hi, limit=2000, epsabs=0, epsrel=1e-10,
                                    complex_func=True)[0]
                     for lo, hi in zip(edges[:-1], edges[1:], strict=True))
         tail = ((1 - top.poisson_ratio) / (top.shear_modulus * (1 + 2j * top.damping_ratio))
                 / (4 * b ** 2 * far ** 2))
         ref = np.pi / (inner + tail)
-        assert abs(got[i] - ref) <= 1e-6 * abs(ref), i
+        assert abs(fast[i] - ref) <= 1e-5 * abs(ref), (i, abs(fast[i] / ref - 1))
+        if i < 2:
+            assert abs(adaptive[i] - ref) <= 1e-6 * abs(ref), i
     # negative control: a strip twice as wide is stiffer
-    assert abs(equivalent_stiffness(prof, k[:1], w[:1], 6.0)[0]) > 1.2 * abs(got[0])
+    assert abs(equivalent_stiffness(prof, k[:1], w[:1], 6.0)[0]) > 1.2 * abs(fast[0])
+
+
+def _lamb(layer, kappa, w):
+    """The homogeneous half-space's vertical surface flexibility in closed form (Lamb 1904;
+    e.g. Sheng, Jones & Thompson 1999): ``-k_s^2 nu_p / (mu ((2 kappa^2 - k_s^2)^2 - 4
+    kappa^2 nu_p nu_s))``, moduli ``mu (1 + 2 i xi sign omega)``."""
+    mu = layer.shear_modulus * (1 + 2j * layer.damping_ratio * np.sign(w))
+    lam = layer.lame_lambda * (1 + 2j * layer.damping_ratio * np.sign(w))
+    ks2, kp2 = layer.density * w ** 2 / mu, layer.density * w ** 2 / (lam + 2 * mu)
+    nup, nus = np.sqrt(kappa ** 2 - kp2 + 0j), np.sqrt(kappa ** 2 - ks2 + 0j)
+    nup, nus = np.where(nup.real < 0, -nup, nup), np.where(nus.real < 0, -nus, nus)
+    return -ks2 * nup / (mu * ((2 * kappa ** 2 - ks2) ** 2 - 4 * kappa ** 2 * nup * nus))
+
+
+def test_half_space_equals_lambs_closed_form():
+    """The stiffness-matrix assembly against Lamb's closed form, undamped (real and
+    imaginary branches) and damped, on both sides of the Rayleigh pole."""
+    kappa = np.geomspace(0.05, 20, 41)
+    for xi in (0.0, 0.04):
+        layer = SoilLayer(np.inf, 40e6, 0.35, 2000.0, xi)
+        for w in (2 * np.pi * 3.0, -2 * np.pi * 40.0):
+            np.testing.assert_allclose(surface_flexibility([layer], kappa, w),
+                                       _lamb(layer, kappa, w), rtol=1e-9)
+
+
+def test_layer_matrices_are_reciprocal_and_the_ground_passive():
+    """Betti's reciprocity: mirroring x (``D = diag(-1, 1, -1, 1)``) turns the layer's
+    stiffness at ``kappa`` into its transpose, ``D K D = K^T`` (and likewise the half-space's);
+    the ground takes power, never gives it: ``Im H_zz <= 0`` for ``omega > 0`` (a stiffness
+    ``k + i omega c`` has ``Im > 0``), zero for an undamped soil where every wave is evanescent
+    (``kappa`` above the slowest shear wave's)."""
+    from fourtrack.runtime.ground import layer_stiffness
+    from fourtrack.runtime.soil import load_soil
+
+    D = np.diag([-1.0, 1.0, -1.0, 1.0])
+    layer = SoilLayer(2.0, 40e6, 0.3, 2000.0, 0.03)
+    for kappa, w in ((0.7, 60.0), (5.0, 300.0), (0.05, 2.0)):
+        K = layer_stiffness(layer, kappa, w)
+        scale = np.abs(K).max()
+        np.testing.assert_allclose(D @ K @ D, K.T, atol=1e-12 * scale)
+        assert np.abs(K - K.T).max() > 1e-3 * scale         # not trivially symmetric
+        Kh = half_space_stiffness(layer, kappa, w)
+        np.testing.assert_allclose(D[:2, :2] @ Kh @ D[:2, :2], Kh.T,
+                                   atol=1e-12 * np.abs(Kh).max())
+    prof = load_soil("mezher_profile_3").layers
+    kappa = np.geomspace(0.01, 30, 300)[None, :]
+    w = 2 * np.pi * np.array([1.0, 10.0, 60.0])[:, None]
+    H = surface_flexibility(prof, kappa, w)
+    assert np.all(H.imag <= 0) and np.all(H.imag[:, :] < 0)
+    from fourtrack.runtime.ground import _undamped
+
+    Hu = surface_flexibility(_undamped(prof), kappa, w)
+    evanescent = kappa > w / min(layer.shear_wave_speed for layer in prof)
+    assert np.all(np.abs(Hu.imag[evanescent]) <= 1e-12 * np.abs(Hu[evanescent]))
+    assert np.all(Hu.imag[~evanescent & (kappa < w / prof[-1].pressure_wave_speed)] < 0)
+
+
+def test_static_strip_stiffness_is_boussinesqs():
+    """At ``omega = 0`` the strip integral of Boussinesq's ``(1 - nu) / (mu kappa)``
+    (QUADPACK) on a homogeneous half-space; and the limit of ``K_g`` as ``k -> 0``: it falls
+    like ``1 / log(1 / k)`` (a line load on a half-space has no finite deflection)."""
+    from scipy import integrate
+
+    from fourtrack.runtime.ground import equivalent_stiffness
+
+    layer = SoilLayer(np.inf, 40e6, 0.35, 2000.0, 0.05)
+    b = 1.5
+    k = np.array([0.01, 0.3, 1.0, 4.0])
+    got = equivalent_stiffness([layer], k, 0.0, 2 * b)
+    for i in range(k.size):
+        def f(ky, i=i):
+            return ((1 - layer.poisson_ratio) / (layer.shear_modulus * np.hypot(k[i], ky))
+                    * np.sinc(ky * b / np.pi) ** 2)
+        edges = [0.0, 1 / b] + list(np.arange(10, 2001, 10) / b)
+        inner = sum(integrate.quad(f, lo, hi, limit=500, epsabs=0, epsrel=1e-11)[0]
+                    for lo, hi in zip(edges[:-1], edges[1:], strict=True))
+        # beyond 2000 / b the mean of sin^2, 1/2, and k_y >> k: to ~1e-10 of the whole
+        tail = (1 - layer.poisson_ratio) / layer.shear_modulus / (4 * b ** 2 * edges[-1] ** 2)
+        ref = np.pi / (inner + tail)
+        assert got[i].imag == 0
+        assert abs(got[i] - ref) <= 2e-6 * ref, (i, got[i] / ref - 1)
+    small = equivalent_stiffness([layer], np.array([1e-3, 1e-5]), 0.0, 2 * b).real
+    assert small[1] < small[0] and small[0] * np.log(1e3) == pytest.approx(
+        small[1] * np.log(1e5), rel=0.1)
+
+
+def test_fundamental_mode():
+    """A homogeneous half-space: the Rayleigh wave speed at every frequency (to 1e-9);
+    profile 3: from the half-space's Rayleigh speed at low frequency to the top layer's at
+    high, and at 63.0056 rad/s the 78.2246 m/s of TrainCritSpeed's soil curve (the fast delta
+    matrix method of Buchen & Ben-Hador, an independent method) within 0.1 %."""
+    from fourtrack.runtime.ground import fundamental_mode
+    from fourtrack.runtime.soil import load_soil
+
+    c = fundamental_mode([SOIL], np.array([1.0, 30.0, 500.0]))
+    np.testing.assert_allclose(c, SOIL.rayleigh_wave_speed(), rtol=1e-9)
+    p3 = load_soil("mezher_profile_3")
+    c_top, c_half = p3.rayleigh_wave_speeds()
+    low, high, mid = fundamental_mode(p3.layers, np.array([0.05, 3000.0, 63.0056]))
+    assert low == pytest.approx(c_half, rel=2e-3) and high == pytest.approx(c_top, rel=2e-3)
+    assert mid == pytest.approx(78.2246, rel=1e-3)

@@ -9,7 +9,7 @@ import sympy as sp
 from fourtrack.derive.declarations import load_track
 from fourtrack.derive.generate import CATALOG
 from fourtrack.derive.symbols import k, omega
-from fourtrack.derive.track import derive_track
+from fourtrack.derive.track import derive_track, foundation
 from fourtrack.runtime import stack
 from fourtrack.runtime.models import load_track as load_track_module
 
@@ -43,21 +43,28 @@ def test_generated_functions_equal_sympy(derived, rng):
     syms = [sp.Symbol(n, positive=True) for n in params]
     kk = rng.uniform(-8, 8, 50)
     ww = rng.uniform(-2 * np.pi * 2000, 2 * np.pi * 2000, 50)
-    args = (k, omega, *syms)
-    vals = (kk, ww, *params.values())
+    args, vals, extra = (k, omega, *syms), (kk, ww, *params.values()), ()
+    if mod.FOUNDATION == "impedance":
+        # a complex run-time foundation stiffness, as the ground's
+        zf = rng.uniform(1e7, 1e8, 50) * (1 + 0.1j)
+        args, vals, extra = args + (foundation,), vals + (zf,), (zf,)
     ref_d1 = sp.lambdify(args, ops.D1, "numpy")(*vals)
-    np.testing.assert_allclose(stack.D1(mod, kk, ww, params), ref_d1, rtol=1e-12)
+    np.testing.assert_allclose(stack.D1(mod, kk, ww, params, *extra), ref_d1, rtol=1e-12)
     for j, r in enumerate(ops.ratios):
         ref = np.broadcast_to(sp.lambdify(args, r, "numpy")(*vals), kk.shape)
-        np.testing.assert_allclose(stack.layer_ratios(mod, kk, ww, params)[j], ref, rtol=1e-12, atol=0)
+        np.testing.assert_allclose(stack.layer_ratios(mod, kk, ww, params, *extra)[j], ref,
+                                   rtol=1e-12, atol=0)
     for j, f in enumerate(ops.support_forces):
         ref = np.broadcast_to(sp.lambdify(args, f, "numpy")(*vals), kk.shape)
-        np.testing.assert_allclose(stack.support_forces(mod, kk, ww, params)[j], ref, rtol=1e-11)
+        np.testing.assert_allclose(stack.support_forces(mod, kk, ww, params, *extra)[j], ref,
+                                   rtol=1e-11)
 
 
 def test_polynomials_equal_layer_receptances(derived, rng):
     """num_j(k) / den(k) == (w_j / w_1) / D1 at omega = Omega - v k, random points."""
     _, _, mod = derived
+    if mod.FOUNDATION == "impedance":
+        pytest.skip("a run-time foundation: 1/D1 is not rational in k (quadrature path)")
     params = random_params(mod, rng)
     Om = rng.uniform(0, 2 * np.pi * 2000, 40)
     vv = rng.uniform(0, 160, 40)
@@ -82,8 +89,11 @@ def test_generated_functions_broadcast(derived, rng):
     params = random_params(mod, rng)
     kk = np.linspace(-3, 3, 7)[:, None]
     ww = np.linspace(0, 1e3, 5)[None, :]
-    assert stack.D1(mod, kk, ww, params).shape == (7, 5)
-    assert stack.layer_ratios(mod, kk, ww, params).shape == (len(mod.LAYERS), 7, 5)
+    extra = (np.full((7, 5), 3e7 + 1e6j),) if mod.FOUNDATION == "impedance" else ()
+    assert stack.D1(mod, kk, ww, params, *extra).shape == (7, 5)
+    assert stack.layer_ratios(mod, kk, ww, params, *extra).shape == (len(mod.LAYERS), 7, 5)
+    if extra:
+        return
     num, den = stack.polynomial_coefficients(mod, np.zeros((3, 1)), np.ones((1, 4)), params)
     assert den.shape == (3, 4, stack.degrees(mod)[1] + 1)
 
