@@ -614,6 +614,46 @@ def bench_rest(quick: bool) -> None:
         note="24 positions x 16 frequencies per band")
 
 
+def bench_ground(quick: bool) -> None:
+    """The ground under the track (soil profile 3, the ballasted track of Mezher et al.): the
+    strip stiffness K_g at 512 frequencies x 64 and x 256 wavenumbers (tabulated) against
+    the adaptive quad_vec rule on a few of those points (scaled per point); the moving dead
+    load at 10 speeds 20..120 m/s; the whole critical-speed study as the CLI runs it."""
+    from fourtrack import critical_speed
+    from fourtrack.runtime import ground
+    from fourtrack.runtime import track_on_ground as tog
+    from fourtrack.runtime.soil import load_soil
+
+    soil = load_soil("mezher_profile_3")
+    W = 2 * np.pi * np.linspace(0.1, 100.0, 512)
+    for nk in (64, 256):
+        K = np.geomspace(0.01, 20.0, nk)
+        times, _ = timed(lambda K=K: ground.equivalent_stiffness(
+            soil.layers, K[None, :], W[:, None], 3.0), 3, warm=False)
+        row(f"fourtrack-ground-stiffness-512x{nk}", times, 512,
+            note=f"{512 * nk} (k, omega) points, table + strip integrals")
+    pick = np.array([0, 100, 300, 511])
+    kq = np.geomspace(0.01, 20.0, 64)[[3, 20, 40, 60]]
+    times, _ = timed(lambda: ground.equivalent_stiffness_quad(
+        soil.layers, kq, W[pick], 3.0), 1, warm=False)
+    row("baseline-ground-stiffness-quad_vec-per-point", times, 4, scale=0.25,
+        note="adaptive rule, 1e-6, 4 points: time per point (x 32768 points for the 512x64)")
+    track = Track.from_catalog("ballasted_track_ground", "ballasted_track_ground_mezher")
+    tg = tog.TrackOnGround(track, soil, 3.0)
+    speeds = np.linspace(20.0, 120.0, 10)
+    times, a = timed(lambda: tog.amplification(
+        tg, speeds, tog.SpeedGrid.build(tg, 20.0, 120.0)), 1, warm=False)
+    row("fourtrack-ground-dead-load-10-speeds", times, None,
+        note=f"amplification {a.min():.2f}..{a.max():.2f} (grid, table, 321 positions)")
+    times, st = timed(lambda: critical_speed.study(track, soil, 3.0), 1, warm=False)
+    row("fourtrack-critical-speed-study-profile-3", times, None,
+        note=f"48 speeds 1..{st.speed_range[1]:.0f} m/s + refinement: peak "
+             f"{st.critical_speeds[0]:.2f} m/s; dispersion {st.dispersion_critical_speed:.2f}")
+    ROWS.append({"name": "fourtrack-ground-vibration-3-distances", "median_s": None,
+                 "min_s": None, "max_s": None, "max_rel_err": None, "n_frequencies": None,
+                 "note": "not built yet (issue 15 is open)"})
+
+
 def table(rows: list[dict]) -> str:
     lines = [f"{'name':<44}{'median (s)':>12}{'min':>10}{'max':>10}{'max rel err':>13}  note"]
     for r in rows:
@@ -634,11 +674,21 @@ def ratios(rows: list[dict]) -> str:
         "fourtrack-receptance-quadrature")]
     pairs += [(f"baseline-train-{m}-wheelsets-dense-solve", f"fourtrack-train-{m}-wheelsets")
               for m in (4, 8, 32)]
+    if "baseline-ground-stiffness-quad_vec-per-point" in by and \
+            "fourtrack-ground-stiffness-512x64" in by:
+        per = by["baseline-ground-stiffness-quad_vec-per-point"]["median_s"] * 512 * 64
+        out_g = per / by["fourtrack-ground-stiffness-512x64"]["median_s"]
+        pairs_g = f"  baseline quad_vec x 32768 points / fourtrack-ground-stiffness-512x64 = " \
+                  f"{out_g:,.1f}x"
+    else:
+        pairs_g = ""
     out = []
     for name, ours in pairs:
         if name in by and ours in by:
             out.append(f"  {name:<42} / {ours} = "
                        f"{by[name]['median_s'] / by[ours]['median_s']:,.1f}x")
+    if pairs_g:
+        out.append(pairs_g)
     return "\n".join(out)
 
 
@@ -651,6 +701,7 @@ SECTIONS = {
     "deep": (lambda quick: bench_deep(), False),
     "sweeps": (bench_sweeps, False),
     "rest": (bench_rest, False),
+    "ground": (bench_ground, False),
 }
 
 

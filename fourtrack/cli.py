@@ -340,8 +340,14 @@ def _critical_speed(args: argparse.Namespace) -> int:
         if not (math.isfinite(args.contact_width) and args.contact_width > 0):
             raise InputError(f"--contact-width {args.contact_width:g}: the contact width must "
                              "be > 0 (m)")
+    speed_range = None
+    if args.speed_range is not None:
+        lo, hi = args.speed_range
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+            raise InputError(f"--speed-range {lo:g} {hi:g}: need 0 < VMIN < VMAX (m/s)")
+        speed_range = (lo, hi)
     track = _track(args)
-    s = critical_speed.study(track, soil, args.contact_width)
+    s = critical_speed.study(track, soil, args.contact_width, speed_range)
     doc = critical_speed.study_json(s)
     _staged(args, out, "critical-speed", lambda stage: (
         (stage / "critical_speed.json").write_text(json.dumps(doc, indent=1) + "\n"),
@@ -574,6 +580,9 @@ def build_parser() -> argparse.ArgumentParser:
     cs.add_argument("--soil", help="soil preset or soil file (TOML) under the track")
     cs.add_argument("--contact-width", type=float,
                     help="full width of the track's contact with the soil, m")
+    cs.add_argument("--speed-range", nargs=2, type=float, metavar=("VMIN", "VMAX"),
+                    help="scan these speeds only, m/s (default 1 m/s to 1.5 x the fastest "
+                         "wave of the soil, or of the undamped track)")
     cs.set_defaults(func=_critical_speed)
 
     t = sub.add_parser("fit", help="fit track parameters to a measured receptance or decay rates")

@@ -44,9 +44,13 @@ class CriticalSpeedStudy:
 
 
 def study(track, soil: SoilProfile | None = None, contact_width: float | None = None,
-          n_scan: int = 48) -> CriticalSpeedStudy:
+          speed_range: tuple[float, float] | None = None, n_scan: int = 48
+          ) -> CriticalSpeedStudy:
     """The critical-speed study of ``track`` (on ``soil`` under a contact ``contact_width``
-    m wide when given; the track's own foundation otherwise)."""
+    m wide when given; the track's own foundation otherwise).  The amplification is scanned
+    over ``speed_range`` (m/s; default 1 m/s to 1.5 x the fastest wave: the soil's P wave,
+    or the undamped track's highest critical speed) at ``n_scan`` speeds, its peaks refined
+    to 1e-3."""
     omega = DISPERSION_OMEGA
     c_track = tog.track_dispersion(track, omega)
     if soil is None:
@@ -56,16 +60,17 @@ def study(track, soil: SoilProfile | None = None, contact_width: float | None = 
                 f"{track.module.SUPPORTS[-1]!r} is an impedance): give the soil under it "
                 "(--soil SOIL --contact-width W)")
         undamped = track.critical_speeds()
-        v_hi = 1.5 * float(undamped.max()) if undamped.size else 2000.0
+        v_lo, v_hi = speed_range or (1.0, 1.5 * float(undamped.max()) if undamped.size
+                                     else 2000.0)
         peaks, v, a = critical.amplification_peaks(
-            lambda s: critical.amplification(track, s), 1.0, v_hi, n_scan)
-        return CriticalSpeedStudy(track, None, None, peaks, v, a, (1.0, v_hi), None, None,
+            lambda s: critical.amplification(track, s), v_lo, v_hi, n_scan)
+        return CriticalSpeedStudy(track, None, None, peaks, v, a, (v_lo, v_hi), None, None,
                                   undamped, omega, c_track, np.full(omega.size, np.nan))
     tg = tog.TrackOnGround(track, soil, contact_width)
-    v_hi = 1.5 * tog.largest_wave_speed(tg)
-    peaks, v, a = tog.critical_speeds(tg, 1.0, v_hi, n_scan)
+    v_lo, v_hi = speed_range or (1.0, 1.5 * tog.largest_wave_speed(tg))
+    peaks, v, a = tog.critical_speeds(tg, v_lo, v_hi, n_scan)
     c_disp, w_disp = tog.dispersion_critical_speed(track, soil, omega)
-    return CriticalSpeedStudy(track, soil, float(contact_width), peaks, v, a, (1.0, v_hi),
+    return CriticalSpeedStudy(track, soil, float(contact_width), peaks, v, a, (v_lo, v_hi),
                               c_disp, w_disp, np.zeros(0), omega, c_track,
                               ground.fundamental_mode(soil.layers, omega))
 

@@ -94,3 +94,28 @@ def test_sweep_output_matches_the_schema(tmp_path, capsys):
     bad["metrics"]["peak_contact_force_N"][0][0] = "1.0"
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate(bad, sch)
+
+
+def test_critical_speed_output_matches_the_schema(tmp_path, capsys):
+    """On its own foundation (a Winkler track) and on a soil (a beam on the ground, a
+    parameter file of the user's, a narrowed speed range): the interface's keys, validated;
+    and the soil's two Rayleigh speeds equal the layers' own."""
+    from fourtrack.runtime.soil import load_soil
+
+    doc = output(["critical-speed", "rail_euler", "--parameters", "rail_euler_paper",
+                  "--format", "json"], capsys)
+    jsonschema.validate(doc, schema("critical_speed.schema.json"))
+    assert doc["soil"] is None and doc["rayleigh_wave_speed_m_s"] is None
+    assert doc["dispersion_critical_speed_m_s"] is None and len(doc["critical_speeds_m_s"]) == 1
+    params = tmp_path / "beam.toml"
+    params.write_text('name = "beam"\nmodel = "rail_euler_ground"\n[parameters]\n'
+                      'EI_rail = { value = 6.4e6, unit = "N m^2" }\n'
+                      'rhoA_rail = { value = 60.0, unit = "kg/m" }\n')
+    doc = output(["critical-speed", "rail_euler_ground", "--parameters", str(params),
+                  "--soil", "soft_half_space", "--contact-width", "3.0", "--speed-range",
+                  "40", "200", "--format", "json"], capsys)
+    jsonschema.validate(doc, schema("critical_speed.schema.json"))
+    soil = load_soil("soft_half_space")
+    assert doc["rayleigh_wave_speed_m_s"] == pytest.approx(list(soil.rayleigh_wave_speeds()))
+    assert doc["soil"]["layers"][-1]["thickness_m"] is None
+    assert doc["speed_range_m_s"] == [40.0, 200.0]
