@@ -251,7 +251,7 @@ STRIP_ORDER = 3
 KAPPA_MIN = 1e-6
 #: Table points per unit of ``log kappa`` everywhere, and per unit of ``log kappa`` times
 #: ``xi`` in the band of the ground's free waves (``xi`` the least damping ratio, >= 1e-3).
-BASE_DENSITY, WAVE_DENSITY = 12.0, 10.0
+BASE_DENSITY, WAVE_DENSITY = 12.0, 7.0
 #: The fraction of that density in the waves' near field, beyond the slowest Rayleigh wave.
 NEAR_FIELD = 0.3
 #: ``sinc^2(k_y b)`` is integrated on panels ``0.5 / b`` wide out to ``STRIP_EXTENT / b``;
@@ -348,33 +348,48 @@ class FlexibilityTable:
         return cls(w, kappa, X[..., 0], coef)
 
 
-def _strip_integral(table: FlexibilityTable, rows: np.ndarray, k: np.ndarray, b: float
-                    ) -> tuple[np.ndarray, np.ndarray]:
-    """``int_0^Y H(sqrt(k^2 + k_y^2)) s(k_y) dk_y`` and ``Y`` (the table's end) for the
-    points ``(k, row)``; ``s = sinc^2(k_y b)`` out to ``STRIP_EXTENT / b``, its mean beyond.
+#: The lateral response (:func:`surface_response`) is integrated out to ``CROSS_EXTENT / b``.
+CROSS_EXTENT = 40.0
+
+
+def _strip_integral(table: FlexibilityTable, rows: np.ndarray, k: np.ndarray, b: float,
+                    distances: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``int_0^Y H(sqrt(k^2 + k_y^2)) s(k_y) dk_y`` and ``Y`` for the points ``(k, row)``.
+
+    Without ``distances``: ``s = sinc^2(k_y b)`` out to ``STRIP_EXTENT / b``, its mean beyond,
+    ``Y`` the table's end.  With them (m, lateral offsets from the strip's centre line): ``s =
+    sinc(k_y b) cos(k_y y)`` for each (a last axis), ``Y = CROSS_EXTENT / b``.
 
     Panels: the images in ``k_y`` of the table's intervals above ``|k|`` (on each, ``H`` is
-    that interval's cubic), split by a uniform ``k_y`` grid ``0.5 / b`` apart out to
-    ``STRIP_EXTENT / b`` (the ``sinc^2``'s scale); ``STRIP_ORDER`` Gauss–Legendre nodes on
-    each.  Points go in chunks sorted by ``|k|``, so that intervals below all of a chunk's
-    ``|k|`` (whose images are empty) are skipped.
+    that interval's cubic), split by a uniform ``k_y`` grid ``0.5 / b`` apart (and ``0.5 /
+    y`` for the farthest distance); ``STRIP_ORDER`` Gauss–Legendre nodes on each.  Points go
+    in chunks sorted by ``|k|``, so that intervals below all of a chunk's ``|k|`` (whose
+    images are empty) are skipped.
     """
     t, wg = np.polynomial.legendre.leggauss(STRIP_ORDER)
     n = table.kappa.shape[1]
-    y_sinc = STRIP_EXTENT / b
-    m = int(np.ceil(2.0 * STRIP_EXTENT))
-    uniform = y_sinc * np.arange(1, m + 1) / m                       # ends at y_sinc
+    if distances is None:
+        y_end, spacing = STRIP_EXTENT / b, 0.5 / b
+    else:
+        distances = np.asarray(distances, float)
+        y_end = CROSS_EXTENT / b
+        spacing = 0.5 / max(b, float(np.max(np.abs(distances))))
+    m = int(np.ceil(y_end / spacing))
+    uniform = y_end * np.arange(1, m + 1) / m
+    n_y = 1 if distances is None else distances.size
     kabs = np.abs(k)
-    out = np.empty(k.size, complex)
+    out = np.empty((k.size, n_y), complex)
     top = np.empty(k.size)
     order = np.argsort(kabs, kind="stable")
-    step = max(1, _CHUNK // ((n + m) * STRIP_ORDER))
+    step = max(1, _CHUNK // ((n + m) * STRIP_ORDER * n_y))
     for s in range(0, k.size, step):
         idx = order[s:s + step]
         kk, rr = kabs[idx][:, None], rows[idx]
         nodes = table.kappa[rr]
         first = max(int(np.min(np.sum(nodes <= kk, axis=1))) - 1, 0)
         image = np.sqrt(np.maximum(nodes[:, first:], kk) ** 2 - kk ** 2)    # (P, N')
+        if distances is not None:
+            image = np.minimum(image, y_end)
         # the uniform edges inside each point's range only (else they would pile up at Y)
         extra = np.minimum(np.broadcast_to(uniform, (kk.shape[0], m)), image[:, -1:])
         edges = np.concatenate([image, extra], axis=1)
@@ -395,10 +410,65 @@ def _strip_integral(table: FlexibilityTable, rows: np.ndarray, k: np.ndarray, b:
         p = p * y + c[..., 2:3]
         p = p * y + c[..., 3:4]
         u = b * ky + 1e-150        # > 0: the nodes of an empty panel at k_y = 0 weigh 0
-        s2 = np.where((mid < y_sinc)[..., None], (np.sin(u) / u) ** 2, 0.5 / (u * u))
-        out[idx] = np.einsum("pig,pig->p", p, s2 * half[..., None] * wg / kap)
+        base = p * (half[..., None] * wg / kap)
+        if distances is None:
+            s2 = np.where((mid < y_end)[..., None], (np.sin(u) / u) ** 2, 0.5 / (u * u))
+            out[idx, 0] = np.einsum("pig,pig->p", base, s2)
+        else:
+            weight = (np.sin(u) / u)[..., None] * np.cos(ky[..., None] * distances)
+            out[idx] = np.einsum("pig,pigy->py", base, weight)
         top[idx] = edges[:, -1]
-    return out, top
+    return (out[:, 0] if distances is None else out), top
+
+
+def surface_response(profile: Sequence[SoilLayer], k, omega, width: float, distances,
+                     table: FlexibilityTable | None = None) -> np.ndarray:
+    """Vertical displacement of the ground's surface (m per N/m of line load) at lateral
+    ``distances`` (m from the centre line of a strip ``width`` m wide carrying the load
+    evenly), for a load ``exp(i k x)`` at frequency ``omega``; shape ``k.shape + (n_y,)``.
+
+        u(k, y, omega) = 1/pi int_0^inf H_zz(sqrt(k^2 + k_y^2), omega) sinc(k_y b) cos(k_y y) dk_y
+
+    (the strip's average of it, with a second ``sinc``, is ``1 / K_g``).  Integrated out to
+    ``Y = CROSS_EXTENT / b`` on panels at most ``0.5 / max(b, y)`` wide, beyond in closed form
+    with the top layer's static asymptote ``H = (1 - nu) / (mu k_y)``.  Accuracy: within
+    1e-6 of the response at the centre line against Boussinesq (static, 0.3 .. 30 m) and within 1 % of the largest response against Lamb's closed form for a moving strip
+    load (``tests/test_ground.py``).
+    """
+    b = 0.5 * checks.real("surface_response", "width", width, "m")
+    if not (np.isfinite(b) and b > 0):
+        raise checks.InputValueError(f"surface_response: width = {width!r} m must be a finite "
+                                     "number > 0")
+    y = np.atleast_1d(np.asarray(distances, dtype=float))
+    if y.ndim != 1 or not np.all(np.isfinite(y)):
+        raise checks.InputValueError("surface_response: distances must be a finite 1-D array "
+                                     "(m)")
+    k, omega = np.broadcast_arrays(np.asarray(k, float), np.asarray(omega, float))
+    w_abs = np.abs(omega).reshape(-1)
+    k_abs = float(np.max(np.abs(k))) if k.size else 0.0
+    if table is None:
+        table = FlexibilityTable.build(profile, 2 * b, np.unique(w_abs),
+                                       max(k_abs, CROSS_EXTENT / b))
+    rows = np.clip(np.searchsorted(table.omega, w_abs), 0, table.omega.size - 1)
+    if not np.array_equal(table.omega[rows], w_abs):
+        raise ValueError("surface_response: the table was not built for these frequencies")
+    if max(k_abs, CROSS_EXTENT / b) > 0.5 * float(table.kappa[:, -1].min()):
+        raise ValueError("surface_response: the table does not reach these wavenumbers")
+    u, _ = _strip_integral(table, rows, k.reshape(-1), b, y)
+    # beyond Y the static asymptote of the top layer, H = C / k_y, in closed form:
+    # int_Y^inf sin(a t) / t^2 dt = a (sin(a Y) / (a Y) - Ci(a Y)), a = b + y and b - y
+    from scipy.special import sici
+
+    top, Y = profile[0], CROSS_EXTENT / b
+    C = (1 - top.poisson_ratio) / (top.shear_modulus * (1 + 2j * top.damping_ratio
+                                                        * np.sign(w_abs)))
+    tail = 0.0
+    for a in (b + y, b - y):
+        x = np.maximum(np.abs(a) * Y, 1e-300)
+        tail = tail + np.sign(a) * np.abs(a) * (np.sin(x) / x - sici(x)[1])
+    u = u + C[:, None] * tail / (2 * b)
+    u = np.where((omega.reshape(-1) < 0)[:, None], np.conj(u), u) / np.pi
+    return u.reshape(k.shape + (y.size,))
 
 
 def equivalent_stiffness(profile: Sequence[SoilLayer], k, omega, width: float,

@@ -102,11 +102,11 @@ class TrackOnGround:
         d1, ratios, _ = stack.condensed(self.track.module, k, omega, self.track.params, Kf)
         return ratios[layer] / d1
 
-    def table(self, omega: np.ndarray) -> ground.FlexibilityTable:
+    def table(self, omega: np.ndarray, reach: float = 0.0) -> ground.FlexibilityTable:
         """The ground's flexibility table at the frequencies ``|omega|`` for the quadrature's
-        wavenumbers (up to ``K_HI``)."""
+        wavenumbers (up to ``K_HI``, and ``reach`` rad/m)."""
         return ground.FlexibilityTable.build(self.soil.layers, self.contact_width,
-                                             np.unique(np.abs(omega)), K_HI)
+                                             np.unique(np.abs(omega)), max(K_HI, reach))
 
 
 def _xi(xi) -> np.ndarray:
@@ -144,12 +144,15 @@ class SpeedGrid:
     table: ground.FlexibilityTable
 
     @classmethod
-    def build(cls, tg: TrackOnGround, v_min: float, v_max: float) -> SpeedGrid:
+    def build(cls, tg: TrackOnGround, v_min: float, v_max: float, reach: float = 0.0
+              ) -> SpeedGrid:
+        """The grid for speeds ``v_min .. v_max`` (m/s); the table serves wavenumbers up to
+        ``K_HI`` and ``reach`` (rad/m)."""
         lo, hi = v_min * K_LO, v_max * K_HI
         s, w, panel = _panels(lo, hi)
         n = panel[-1] + 1
         edges = lo * (hi / lo) ** (np.arange(n + 1) / n)
-        return cls(s, w, panel, edges, tg.table(np.concatenate([[0.0], s, edges])))
+        return cls(s, w, panel, edges, tg.table(np.concatenate([[0.0], s, edges]), reach))
 
 
 #: The frequency (rad/s) of the quasi-static limit ``v -> 0+`` of a moving load.
@@ -194,6 +197,17 @@ def moving_load(tg: TrackOnGround, speeds, xi=0.0, layer: int = 0,
     vm = v[moving]
     if grid is None:
         grid = SpeedGrid.build(tg, float(vm.min()), float(vm.max()))
+
+    def values(k, omega):
+        return tg.kernel(k, omega, layer, grid.table)[:, None]
+
+    out[moving] = _moving_sum(vm, xi, grid, values)[:, 0]
+    return out
+
+
+def _moving_sum(vm: np.ndarray, xi: np.ndarray, grid: SpeedGrid, values) -> np.ndarray:
+    """``1/pi Re int_0^inf f(k, -v k) exp(i k xi) dk`` for every speed ``vm`` (> 0) on the
+    speed grid, ``values(k, omega) -> f`` of shape (points, m); returns (speeds, m, n_xi)."""
     if vm.min() * K_LO < grid.edges[0] * (1 - 1e-12) or vm.max() * K_HI > grid.edges[-1] * (
             1 + 1e-12):
         raise ValueError("moving_load: the speed grid does not cover these speeds")
@@ -204,24 +218,51 @@ def moving_load(tg: TrackOnGround, speeds, xi=0.0, layer: int = 0,
     use = (grid.panel[None, :] >= lo[:, None]) & (grid.panel[None, :] < hi[:, None])
     rows, cols = np.nonzero(use)
     k = grid.s[cols] / vm[rows]
-    # the ends of each speed's range, for the tails
     # the tails' points in s: each range's ends and the first node of its first panel
     first = grid.s[np.searchsorted(grid.panel, lo)]
     ends = _ends(grid.edges[lo], first, grid.edges[hi])           # (speeds, 3)
     kk = np.concatenate([k, (ends / vm[:, None]).ravel()])
     ss = np.concatenate([grid.s[cols], ends.ravel()])
-    f = tg.kernel(kk, -ss, layer, grid.table)
-    n = k.size
-    body = np.zeros((vm.size, xi.size), complex)
-    fw = f[:n] * grid.weights[cols] / vm[rows]
+    f = values(kk, -ss)                                           # (points, m)
+    n, m = k.size, f.shape[1]
+    body = np.zeros((vm.size, m, xi.size), complex)
+    fw = f[:n] * (grid.weights[cols] / vm[rows])[:, None]
     starts = np.searchsorted(rows, np.arange(vm.size + 1))
-    for i in range(vm.size):        # per speed: (nodes) @ (nodes, xi), bounded memory
+    for i in range(vm.size):        # per speed: (m, nodes) @ (nodes, xi), bounded memory
         sl = slice(starts[i], starts[i + 1])
-        body[i] = fw[sl] @ np.exp(1j * np.outer(k[sl], xi))
-    tails = _tails(f[n:].reshape(vm.size, 3), ends / vm[:, None], xi,
-                   lambda u: np.exp(1j * u))
-    out[moving] = np.real(body + tails) / np.pi
-    return out
+        body[i] = fw[sl].T @ np.exp(1j * np.outer(k[sl], xi))
+    tail_f = f[n:].reshape(vm.size, 3, m).transpose(0, 2, 1)      # (speeds, m, 3)
+    tails = _tails(tail_f, (ends / vm[:, None])[:, None, :], xi, lambda u: np.exp(1j * u))
+    return np.real(body + tails) / np.pi
+
+
+def ground_vibration(tg: TrackOnGround, speeds, xi, distances, grid: SpeedGrid | None = None
+                     ) -> np.ndarray:
+    """Vertical displacement (m per N on each rail, real) of the ground's surface at ``xi`` (m
+    ahead of the load) and lateral ``distances`` (m from the track's centre line) under a
+    constant load moving at each speed (> 0), shape (n_speeds, n_distances, n_xi).
+
+    The track presses on the ground with ``q = K_g w_last`` (both rails: twice the half
+    track's ``K_g / 2``), spread evenly over the contact width; the surface answers with
+    :func:`~fourtrack.runtime.ground.surface_response`.  Its average over the strip is the
+    last layer's deflection (tested)."""
+    v = np.atleast_1d(np.asarray(speeds, dtype=float))
+    if v.ndim != 1 or not np.all(np.isfinite(v) & (v > 0)):
+        raise checks.InputValueError(f"ground_vibration: speeds = {speeds!r} must be finite "
+                                     "and > 0 (m/s)")
+    xi, y = _xi(xi), _xi(distances)
+    if grid is None:
+        grid = SpeedGrid.build(tg, float(v.min()), float(v.max()), reach=ground.CROSS_EXTENT
+                               / (0.5 * tg.contact_width))
+    module = tg.track.module
+
+    def values(k, omega):
+        Kg = 2.0 * tg.foundation(k, omega, grid.table)
+        d1, ratios, _ = stack.condensed(module, k, omega, tg.track.params, Kg / 2)
+        u = ground.surface_response(tg.soil.layers, k, omega, tg.contact_width, y, grid.table)
+        return (Kg * ratios[-1] / d1)[:, None] * u
+
+    return _moving_sum(v, xi, grid, values)
 
 
 def amplification(tg: TrackOnGround, speeds, grid: SpeedGrid | None = None,

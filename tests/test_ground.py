@@ -282,3 +282,78 @@ def test_fundamental_mode():
     low, high, mid = fundamental_mode(p3.layers, np.array([0.05, 3000.0, 63.0056]))
     assert low == pytest.approx(c_half, rel=2e-3) and high == pytest.approx(c_top, rel=2e-3)
     assert mid == pytest.approx(78.2246, rel=1e-3)
+
+
+def test_static_surface_response_is_boussinesqs_line_load():
+    """At ``omega = 0`` a load ``exp(i k x)`` spread over a strip ``2 b`` wide: Boussinesq's
+    ``(1 - nu) / (pi mu) K_0(|k| |y|)`` of a line load, averaged over the strip (QUADPACK),
+    at 0.3 .. 30 m from its centre: within 1e-6 of the response at the centre line (seen
+    2e-8; without the closed-form tail beyond ``CROSS_EXTENT / b`` it was 5e-4)."""
+    from scipy import integrate, special
+
+    from fourtrack.runtime.ground import surface_response
+
+    layer = SoilLayer(np.inf, 40e6, 0.35, 2000.0, 0.05)
+    b, k, y = 0.5, np.array([0.05, 0.5, 2.0]), np.array([0.3, 2.0, 10.0, 30.0])
+    got = surface_response([layer], k, 0.0, 2 * b, np.concatenate([[0.0], y]))
+    assert np.all(got.imag == 0)
+    scale = (1 - layer.poisson_ratio) / (np.pi * layer.shear_modulus)
+    for i, kk in enumerate(k):
+        for j, yy in enumerate(y):
+            lo, hi = yy - b, yy + b
+            ref = scale / (2 * b) * integrate.quad(
+                lambda t, kk=kk: special.k0(kk * abs(t)), lo, hi,
+                points=[0.0] if lo < 0 < hi else None, limit=200, epsrel=1e-11)[0]
+            assert abs(got[i, j + 1] - ref) <= 1e-6 * abs(got[i, 0]), (kk, yy)
+
+
+def test_moving_strip_load_on_a_half_space_against_lambs_solution():
+    """A constant load on a 1 m wide strip moving at 50 m/s (below the Rayleigh speed) and 120
+    m/s (above the shear speed: a Mach cone) along a homogeneous half-space with 5 % damping:
+    the surface 5 m from the centre line at five positions along it.  Reference, independent
+    of the stiffness-matrix code and of its tables: Lamb's closed form, integrated over
+    ``k_y`` by Gauss–Legendre on every half period of ``cos(k_y y)`` with edges clustered
+    near 0 and at the waves' wavenumbers out to 80 rad/m, Boussinesq's asymptote beyond (closed form),
+    then over ``k_x`` by QUADPACK.  Within 1 % of the largest response (the issue's bar;
+    seen 8e-6 at 50 m/s, 1e-3 at 120 m/s)."""
+    from scipy import integrate, special
+
+    from fourtrack.runtime import track_on_ground as tog
+    from fourtrack.runtime.ground import FlexibilityTable, surface_response
+
+    layer = SoilLayer(np.inf, 40e6, 0.35, 2000.0, 0.05)
+    b, y, Y = 0.5, 5.0, 80.0
+    t, w = np.polynomial.legendre.leggauss(24)
+
+    def inner(kx, v):
+        # half periods, a geometric ladder up from 0 (where H ~ 1 / |k| peaks at small k)
+        edges = list(np.arange(0.0, Y, np.pi / y)) + [Y] + list(np.geomspace(1e-3 * kx, 1, 40))
+        for c in (layer.rayleigh_wave_speed(), layer.shear_wave_speed,
+                  layer.pressure_wave_speed):
+            if v > c:
+                kc = kx * np.sqrt(v * v / c / c - 1)
+                edges += list(kc * (1 + np.outer([-1, 1], 1e-4 * 1.25 ** np.arange(40))
+                                    .ravel()))
+        edges = np.unique(np.clip(edges, 0, Y))
+        half, mid = 0.5 * np.diff(edges), 0.5 * (edges[1:] + edges[:-1])
+        ky, wt = (mid[:, None] + half[:, None] * t).ravel(), (half[:, None] * w).ravel()
+        f = _lamb(layer, np.hypot(kx, ky), -v * kx) * np.sinc(b * ky / np.pi) * np.cos(ky * y)
+        # beyond Y, Boussinesq's H = C / k_y: int_Y^inf sin(a t) / (b t^2) dt / 2 for
+        # a = b +- y, with int_x^inf sin(u) / u^2 du = sin(x) / x - Ci(x)
+        C = (1 - layer.poisson_ratio) / (layer.shear_modulus * (1 - 2j * layer.damping_ratio))
+        tail = sum(np.sign(a) * abs(a) * (np.sin(abs(a) * Y) / (abs(a) * Y)
+                                          - special.sici(abs(a) * Y)[1]) for a in (b + y, b - y))
+        return (np.sum(f * wt) + C * tail / (2 * b)) / np.pi
+
+    xis = np.array([0.0, -5.0, -10.0, -20.0, 5.0])
+    k, wk, _ = tog._panels(1e-4, 40.0)
+    for v in (50.0, 120.0):
+        table = FlexibilityTable.build([layer], 2 * b, np.unique(v * k), Y)
+        U = surface_response([layer], k, -v * k, 2 * b, [y], table)[:, 0]
+        got = np.real((wk * U) @ np.exp(1j * np.outer(k, xis))) / np.pi
+        edges = [1e-4, 0.01, 0.1, 0.3, 0.5, 0.8, 1.0, 1.5, 2.5, 5, 10, 40]
+        ref = np.array([sum(integrate.quad(
+            lambda kx, xi=xi, v=v: (inner(kx, v) * np.exp(1j * kx * xi)).real, a, c,
+            limit=400, epsrel=1e-9)[0] for a, c in zip(edges[:-1], edges[1:], strict=True))
+            for xi in xis]) / np.pi
+        assert np.max(np.abs(got - ref)) <= 0.01 * np.max(np.abs(ref)), v

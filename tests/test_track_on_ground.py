@@ -137,3 +137,18 @@ def test_bad_input_is_refused(mezher):
         tog.TrackOnGround(mezher.track, mezher.soil, -1.0)
     with pytest.raises(ValueError, match="speeds"):
         tog.moving_load(mezher, [-3.0])
+
+
+def test_ground_vibration_averages_to_the_tracks_last_layer(mezher):
+    """The ground's surface under the moving load, averaged across the contact strip
+    (Gauss–Legendre in ``y``), is the deflection of the track's last layer (a second route:
+    the moving load's own quadrature of ``w_last``): within 2e-6 (seen 2e-7).  Away from the track it falls off, and 30 m out
+    it is below a tenth of the centre line's."""
+    t, w = np.polynomial.legendre.leggauss(24)
+    b = 0.5 * mezher.contact_width
+    y = b * (t + 1) / 2
+    u = tog.ground_vibration(mezher, [75.0], [0.0, -5.0], np.concatenate([y, [10.0, 30.0]]))[0]
+    average = (u[:-2] * w[:, None]).sum(axis=0) / 2
+    last = tog.moving_load(mezher, [75.0], [0.0, -5.0], layer=2)[0]
+    np.testing.assert_allclose(average, last, rtol=2e-6)
+    assert abs(u[-1, 0]) < 0.1 * abs(u[0, 0]) and abs(u[-2, 0]) < abs(u[0, 0])
