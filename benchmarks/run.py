@@ -649,9 +649,14 @@ def bench_ground(quick: bool) -> None:
     row("fourtrack-critical-speed-study-profile-3", times, None,
         note=f"48 speeds 1..{st.speed_range[1]:.0f} m/s + refinement: peak "
              f"{st.critical_speeds[0]:.2f} m/s; dispersion {st.dispersion_critical_speed:.2f}")
-    ROWS.append({"name": "fourtrack-ground-vibration-3-distances", "median_s": None,
-                 "min_s": None, "max_s": None, "max_rel_err": None, "n_frequencies": None,
-                 "note": "not built yet (issue 15 is open)"})
+    from fourtrack import ground_vibration
+    from fourtrack.scenario import load_scenario
+
+    scen = load_scenario(Path(__file__).parent.parent / "examples" / "soft_soil_passage.toml")
+    times, res = timed(lambda: ground_vibration.study(scen), 1, warm=False)
+    row("fourtrack-ground-vibration-3-distances-quasi-static", times, None,
+        note=f"bogie at 70 m/s, {res[0].histories.t.size} samples at 0, 10, 20 m: static loads "
+             "only (the dip's dynamic forces on a soil are not built)")
 
 
 def table(rows: list[dict]) -> str:

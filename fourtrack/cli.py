@@ -372,6 +372,38 @@ def _critical_speed(args: argparse.Namespace) -> int:
     return 0
 
 
+def _ground_vibration(args: argparse.Namespace) -> int:
+    import json
+
+    from fourtrack import ground_vibration, results
+    from fourtrack.scenario import load_scenario
+
+    out = _output_folder(args.out, args.force)
+    scenario = load_scenario(args.scenario)
+    found = ground_vibration.study(scenario)
+    doc = ground_vibration.study_json(scenario, found)
+
+    def write(stage):
+        (stage / "ground_vibration.json").write_text(json.dumps(doc) + "\n")
+        for r in found:
+            ground_vibration.study_figure(r, stage / f"ground_vibration_v{r.speed:g}.png",
+                                          Path(args.scenario).stem)
+
+    if out is not None:
+        with results.staged_output(out, f"fourtrack ground-vibration {args.scenario}") as stage:
+            write(stage)
+    if args.format == "json":
+        print(results.dumps(doc))
+        return 0
+    print(f"{'v (m/s)':>8} {'x (m)':>7} {'y (m)':>7} {'peak w (mm)':>12} {'peak v (mm/s)':>14} "
+          f"{'KB_Fmax (mm/s)':>15}  quasi-static: the static wheel loads only")
+    for r in found:
+        for j, (x, y) in enumerate(r.histories.points):
+            print(f"{r.speed:8g} {x:7g} {y:7g} {np.abs(r.histories.displacement[j]).max() * 1e3:12.4g}"
+                  f" {np.abs(r.histories.velocity[j]).max() * 1e3:14.4g} {r.kb_f_max[j] * 1e3:15.4g}")
+    return 0
+
+
 def _fit(args: argparse.Namespace) -> int:
     import json
 
@@ -584,6 +616,14 @@ def build_parser() -> argparse.ArgumentParser:
                     help="scan these speeds only, m/s (default 1 m/s to 1.5 x the fastest "
                          "wave of the soil, or of the undamped track)")
     cs.set_defaults(func=_critical_speed)
+
+    gv = sub.add_parser("ground-vibration", help="the ground beside the track as a train's "
+                        "static loads pass (a scenario with [soil])")
+    gv.add_argument("scenario", help="scenario file (TOML) with [soil] and ground_points")
+    gv.add_argument("--format", choices=("table", "json"), default="table")
+    gv.add_argument("--out", help="folder for JSON and PNG")
+    gv.add_argument("--force", action="store_true", help="replace an earlier output")
+    gv.set_defaults(func=_ground_vibration)
 
     t = sub.add_parser("fit", help="fit track parameters to a measured receptance or decay rates")
     track_options(t)

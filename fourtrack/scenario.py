@@ -57,6 +57,12 @@ README's "Conventions".  Every key is listed below; unknown keys are errors::
     time_range = "passage"            # output times: "passage" (while the train is within
                                       # point_margin of the irregularity or a point) or
                                       # [t0, t1] in s, t0 before the first wheel reaches it
+    ground_points = [[0.0, 10.0]]     # [x, y] (m, y from the track's centre line): the
+                                      # ground's surface there (with [soil])
+
+    [soil]                            # the ground under a track whose last support is an
+    parameters = "mezher_profile_3"   # impedance: a soil preset or soil file (TOML)
+    contact_width = 3.0               # m, the full width of the track's contact with it
 
 :func:`load_scenario` validates everything (models, parameter sets, train geometry, speeds,
 irregularity, output grids) before any computation and raises :class:`ScenarioError` naming
@@ -111,6 +117,7 @@ class Output:
     f_max: float | None = None
     gravity: float = 9.81
     time_range: tuple[float, float] | None = None  # None: the passage window
+    ground_points: tuple[tuple[float, float], ...] = ()   # (x, y) m, with a soil
 
 
 @dataclass(frozen=True)
@@ -133,10 +140,13 @@ class Scenario:
     spectrum_band: tuple[float, float] | None = None   # rad/m
     wheel_irregularities: dict = field(default_factory=dict)   # wheel index -> irregularity
     passage: bool = True          # a rail or wheel irregularity to run over (time histories)
+    soil: object | None = None    # runtime.soil.SoilProfile under an impedance track
+    contact_width: float | None = None   # m
 
 
 _TOP = {"track", "vehicles", "motion", "irregularity", "output", "title", "description",
-        "spectrum", "wheel_irregularities"}
+        "spectrum", "wheel_irregularities", "soil"}
+_SOIL = {"parameters", "contact_width"}
 _TRACK = {"model", "parameters", "overrides"}
 _VEHICLE = {"model", "parameters", "position", "overrides", "hertz"}
 _HERTZ = {"wheel_radius", "rail_radius", "E", "nu"}
@@ -150,7 +160,7 @@ _IRREGULARITY = {
     "sampled": {"type", "file"},
 }
 _OUTPUT = {"points", "point_margin", "snapshot_times", "snapshot_x", "receptance", "tolerance",
-           "f_max", "gravity", "receptance_spacing", "time_range"}
+           "f_max", "gravity", "receptance_spacing", "time_range", "ground_points"}
 
 
 class _Reader:
@@ -287,7 +297,8 @@ def scenario_from_dict(data: Mapping, source: str = "<dict>", base: Path | None 
     output = _output(r, data, track)
     spectrum, band = _spectrum(r, data)
     wheels = _wheel_irregularities(r, data, train)
-    if "irregularity" in data or (spectrum is None and not wheels and not output.receptance_hz):
+    if "irregularity" in data or (spectrum is None and not wheels and not output.receptance_hz
+                                  and not output.ground_points):
         irregularity = _irregularity(r, data)
     else:
         # no rail irregularity: the passage of the train over x = 0 frames the output
@@ -298,10 +309,40 @@ def scenario_from_dict(data: Mapping, source: str = "<dict>", base: Path | None 
     if isinstance(irregularity, Harmonic) and output.f_max is not None:
         raise r.fail("output", "f_max does not apply to a harmonic irregularity (a steady "
                                "state at one frequency)")
+    soil, width = _soil(r, data, track, output)
     return Scenario(track=track, train=train, speeds=tuple(speeds), irregularity=irregularity,
                     output=output, source=source, text=text, scalar_speed="speed" in m,
                     spectrum=spectrum, spectrum_band=band, wheel_irregularities=wheels,
-                    passage="irregularity" in data or bool(wheels))
+                    passage="irregularity" in data or bool(wheels), soil=soil,
+                    contact_width=width)
+
+
+def _soil(r: _Reader, data: Mapping, track: Track, output: Output):
+    """``[soil]``: only under a track whose last support is an impedance, and required there."""
+    impedance = getattr(track.module, "FOUNDATION", None) == "impedance"
+    if "soil" not in data:
+        if impedance:
+            raise r.fail("soil", f"track {track.module.NAME!r} rests on a run-time foundation "
+                         f"(its last support {track.module.SUPPORTS[-1]!r} is an impedance): "
+                         "give [soil] parameters = PRESET or file and contact_width (m)")
+        if output.ground_points:
+            raise r.fail("output", "ground_points needs a [soil] under the track")
+        return None, None
+    if not impedance:
+        raise r.fail("soil", f"track {track.module.NAME!r} has a Kelvin-Voigt foundation "
+                     f"({track.module.SUPPORTS[-1]!r}); a soil goes under a track whose last "
+                     "support has kind = \"impedance\" (ballasted_track_ground, "
+                     "rail_euler_ground)")
+    from fourtrack.runtime.soil import SoilError, load_soil
+
+    st = r.table(data, "soil", _SOIL)
+    name = r.path_or_name(st.get("parameters"), "soil", "parameters")
+    try:
+        soil = load_soil(name)
+    except SoilError as exc:
+        raise r.fail("soil", str(exc)) from None
+    width = r.number(st, "soil", "contact_width", positive=True)
+    return soil, width
 
 
 def _hertz(r: _Reader, vt: Mapping, where: str, vehicle: Vehicle) -> Vehicle:
@@ -484,7 +525,14 @@ def _output(r: _Reader, data: Mapping, track: Track) -> Output:
             raise r.fail(w, f"time_range = {tr!r} is not allowed: \"passage\" or [t0, t1] "
                             "in s with t0 < t1")
         time_range = t01
+    gp = o.get("ground_points", [])
+    if not (isinstance(gp, list) and all(
+            isinstance(p, list) and len(p) == 2 and all(
+                isinstance(c, int | float) and not isinstance(c, bool) and np.isfinite(c)
+                for c in p) for p in gp)):
+        raise r.fail(w, f"ground_points = {gp!r}: give a list of [x, y] pairs (m)")
     return Output(
+        ground_points=tuple((float(x), float(y)) for x, y in gp),
         time_range=time_range,
         points=r.numbers(o, w, "points"),
         point_margin=r.number(o, w, "point_margin", default=10.0, positive=True),

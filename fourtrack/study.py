@@ -67,6 +67,16 @@ def common_time(scenario: Scenario) -> dict:
     return plan_passages(scenario).time_args
 
 
+def _refuse_soil(scenario: Scenario) -> None:
+    if scenario.soil is not None:
+        from fourtrack.runtime.track_on_ground import GroundError
+
+        raise GroundError(
+            f"{scenario.source}: passages over irregularities on a soil are not built yet; "
+            "`fourtrack ground-vibration SCENARIO` computes the ground's vibration from the "
+            "train's static loads, `fourtrack critical-speed` the critical speed")
+
+
 def plan_passages(scenario: Scenario) -> StudyPlan:
     """The study's plan: one time axis for every speed, each passage's grid chosen once and
     checked against the memory budget; raises before any solve.
@@ -76,6 +86,7 @@ def plan_passages(scenario: Scenario) -> StudyPlan:
     reaches the irregularity or a given ``f_max`` is insufficient, and
     :class:`~fourtrack.runtime.resources.ResourceError` over the memory budget.
     """
+    _refuse_soil(scenario)
     o, irr, train = scenario.output, scenario.irregularity, scenario.train
     if isinstance(irr, Harmonic):
         pts = np.array(o.points) if o.points else np.zeros(1)
@@ -147,6 +158,7 @@ def run(scenario: Scenario, step: Step | None = None,
     ``step`` is called after each speed with a short text (progress reporting); ``plan``
     the :func:`plan_passages` of this scenario, if the caller has it already.
     """
+    _refuse_soil(scenario)
     o = scenario.output
     parts = [_passage(scenario, step, plan)] if scenario.passage else []
     if scenario.spectrum is not None:

@@ -56,11 +56,28 @@ class GroundError(checks.InputValueError):
     """A track and a soil that cannot be combined, or a speed range that cannot be computed."""
 
 
-def _panels(lo: float, hi: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Gauss–Legendre nodes and weights on geometric panels from ``lo`` to ``hi``, and the
-    panel index of every node."""
-    n = max(1, int(np.ceil(np.log(hi / lo) / np.log(QUAD_RATIO))))
+def _edges(lo: float, hi: float, ratio: float = QUAD_RATIO, width: float | None = None,
+           until: float = 0.0) -> np.ndarray:
+    """Panel edges from ``lo`` to ``hi``: geometric (at most ``ratio``), and below ``until``
+    at most ``width`` wide."""
+    n = max(1, int(np.ceil(np.log(hi / lo) / np.log(ratio))))
     edges = lo * (hi / lo) ** (np.arange(n + 1) / n)
+    if width is None or until <= lo:
+        return edges
+    a = width / (ratio - 1)          # where the geometric panels grow wider than ``width``
+    b = min(until, hi)
+    if a >= b:
+        return edges
+    uniform = np.linspace(a, b, max(2, int(np.ceil((b - a) / width)) + 1))
+    return np.unique(np.concatenate([edges[edges < a], uniform, edges[edges > b]]))
+
+
+def _panels(lo: float, hi: float, ratio: float = QUAD_RATIO, width: float | None = None,
+            until: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Gauss–Legendre nodes and weights on the panels of :func:`_edges`, and the panel index
+    of every node."""
+    edges = _edges(lo, hi, ratio, width, until)
+    n = edges.size - 1
     t, w = np.polynomial.legendre.leggauss(QUAD_ORDER)
     half = 0.5 * np.diff(edges)
     nodes = (0.5 * (edges[1:] + edges[:-1]))[:, None] + half[:, None] * t
@@ -144,14 +161,16 @@ class SpeedGrid:
     table: ground.FlexibilityTable
 
     @classmethod
-    def build(cls, tg: TrackOnGround, v_min: float, v_max: float, reach: float = 0.0
+    def build(cls, tg: TrackOnGround, v_min: float, v_max: float, reach: float = 0.0,
+              ratio: float = QUAD_RATIO, width: float | None = None, until: float = 0.0
               ) -> SpeedGrid:
-        """The grid for speeds ``v_min .. v_max`` (m/s); the table serves wavenumbers up to
-        ``K_HI`` and ``reach`` (rad/m)."""
+        """The grid for speeds ``v_min .. v_max`` (m/s), panels at most ``ratio`` (and, in
+        ``k``, ``width`` rad/m below ``until`` rad/m, at the slowest speed); the table serves
+        wavenumbers up to ``K_HI`` and ``reach`` (rad/m)."""
         lo, hi = v_min * K_LO, v_max * K_HI
-        s, w, panel = _panels(lo, hi)
-        n = panel[-1] + 1
-        edges = lo * (hi / lo) ** (np.arange(n + 1) / n)
+        sw = None if width is None else width * v_min
+        edges = _edges(lo, hi, ratio, sw, until * v_max)
+        s, w, panel = _panels(lo, hi, ratio, sw, until * v_max)
         return cls(s, w, panel, edges, tg.table(np.concatenate([[0.0], s, edges]), reach))
 
 
@@ -205,9 +224,13 @@ def moving_load(tg: TrackOnGround, speeds, xi=0.0, layer: int = 0,
     return out
 
 
-def _moving_sum(vm: np.ndarray, xi: np.ndarray, grid: SpeedGrid, values) -> np.ndarray:
+def _moving_sum(vm: np.ndarray, xi: np.ndarray, grid: SpeedGrid, values,
+                derivative: bool = False, k_max: float | None = None) -> np.ndarray:
     """``1/pi Re int_0^inf f(k, -v k) exp(i k xi) dk`` for every speed ``vm`` (> 0) on the
-    speed grid, ``values(k, omega) -> f`` of shape (points, m); returns (speeds, m, n_xi)."""
+    speed grid, ``values(k, omega) -> f`` of shape (points, m); returns (speeds, m, n_xi).
+    With ``derivative`` the ``xi``-derivative (``i k f``; its tails are left out: ``k f``
+    vanishes at both ends).  ``k_max``: nodes above it left out (``f`` negligible there),
+    and the upper tail with them."""
     if vm.min() * K_LO < grid.edges[0] * (1 - 1e-12) or vm.max() * K_HI > grid.edges[-1] * (
             1 + 1e-12):
         raise ValueError("moving_load: the speed grid does not cover these speeds")
@@ -216,6 +239,8 @@ def _moving_sum(vm: np.ndarray, xi: np.ndarray, grid: SpeedGrid, values) -> np.n
     lo = np.clip(np.searchsorted(grid.edges, vm * K_LO, side="right") - 1, 0, last - 1)
     hi = np.clip(np.searchsorted(grid.edges, vm * K_HI, side="left"), lo + 1, last)
     use = (grid.panel[None, :] >= lo[:, None]) & (grid.panel[None, :] < hi[:, None])
+    if k_max is not None:
+        use &= grid.s[None, :] <= k_max * vm[:, None]
     rows, cols = np.nonzero(use)
     k = grid.s[cols] / vm[rows]
     # the tails' points in s: each range's ends and the first node of its first panel
@@ -225,19 +250,28 @@ def _moving_sum(vm: np.ndarray, xi: np.ndarray, grid: SpeedGrid, values) -> np.n
     ss = np.concatenate([grid.s[cols], ends.ravel()])
     f = values(kk, -ss)                                           # (points, m)
     n, m = k.size, f.shape[1]
+    if derivative:
+        f = f * (1j * kk)[:, None]
     body = np.zeros((vm.size, m, xi.size), complex)
     fw = f[:n] * (grid.weights[cols] / vm[rows])[:, None]
     starts = np.searchsorted(rows, np.arange(vm.size + 1))
+    block = max(1, 2 ** 22 // max(1, int(np.max(np.diff(starts)))))   # ~64 MB of phases
     for i in range(vm.size):        # per speed: (m, nodes) @ (nodes, xi), bounded memory
         sl = slice(starts[i], starts[i + 1])
-        body[i] = fw[sl].T @ np.exp(1j * np.outer(k[sl], xi))
+        for j in range(0, xi.size, block):
+            body[i, :, j:j + block] = fw[sl].T @ np.exp(1j * np.outer(k[sl], xi[j:j + block]))
+    if derivative:
+        return np.real(body) / np.pi
     tail_f = f[n:].reshape(vm.size, 3, m).transpose(0, 2, 1)      # (speeds, m, 3)
+    if k_max is not None:
+        tail_f = tail_f.copy()
+        tail_f[..., 2] = 0.0
     tails = _tails(tail_f, (ends / vm[:, None])[:, None, :], xi, lambda u: np.exp(1j * u))
     return np.real(body + tails) / np.pi
 
 
-def ground_vibration(tg: TrackOnGround, speeds, xi, distances, grid: SpeedGrid | None = None
-                     ) -> np.ndarray:
+def ground_vibration(tg: TrackOnGround, speeds, xi, distances, grid: SpeedGrid | None = None,
+                     derivative: bool = False) -> np.ndarray:
     """Vertical displacement (m per N on each rail, real) of the ground's surface at ``xi`` (m
     ahead of the load) and lateral ``distances`` (m from the track's centre line) under a
     constant load moving at each speed (> 0), shape (n_speeds, n_distances, n_xi).
@@ -245,24 +279,103 @@ def ground_vibration(tg: TrackOnGround, speeds, xi, distances, grid: SpeedGrid |
     The track presses on the ground with ``q = K_g w_last`` (both rails: twice the half
     track's ``K_g / 2``), spread evenly over the contact width; the surface answers with
     :func:`~fourtrack.runtime.ground.surface_response`.  Its average over the strip is the
-    last layer's deflection (tested)."""
+    last layer's deflection (tested).  ``derivative``: its slope along the track (1/m per N)."""
     v = np.atleast_1d(np.asarray(speeds, dtype=float))
     if v.ndim != 1 or not np.all(np.isfinite(v) & (v > 0)):
         raise checks.InputValueError(f"ground_vibration: speeds = {speeds!r} must be finite "
                                      "and > 0 (m/s)")
     xi, y = _xi(xi), _xi(distances)
     if grid is None:
-        grid = SpeedGrid.build(tg, float(v.min()), float(v.max()), reach=ground.CROSS_EXTENT
-                               / (0.5 * tg.contact_width))
-    module = tg.track.module
+        grid = vibration_grid(tg, float(v.min()), float(v.max()))
+    return _moving_sum(v, xi, grid, _surface_values(tg, y, grid), derivative)
+
+
+#: The wavenumber rule of the ground's vibration: panels at most ``PHASE / xi_max`` wide up
+#: to ``UNIFORM_UNTIL`` rad/m (``exp(i k xi)`` resolved out to ``xi_max``; above, the track's
+#: bending leaves ``f`` ~1e-4 of its peak, whose coarse phases add no more).
+PHASE, UNIFORM_UNTIL = 4.0, 10.0
+
+
+def vibration_grid(tg: TrackOnGround, v_min: float, v_max: float, xi_max: float = 60.0
+                   ) -> SpeedGrid:
+    """A :class:`SpeedGrid` that resolves ``exp(i k xi)`` out to ``|xi| = xi_max`` (m) and
+    whose table also serves the lateral response's wavenumbers."""
+    return SpeedGrid.build(tg, v_min, v_max, reach=ground.CROSS_EXTENT / (0.5 * tg.contact_width),
+                           width=PHASE / xi_max, until=UNIFORM_UNTIL)
+
+
+def _surface_values(tg: TrackOnGround, y: np.ndarray, grid: SpeedGrid):
+    """``values(k, omega)`` of the surface at distances ``y`` per unit rail load (the last
+    call's result kept: the displacement and its slope use the same nodes)."""
+    module, kept = tg.track.module, {}
 
     def values(k, omega):
-        Kg = 2.0 * tg.foundation(k, omega, grid.table)
-        d1, ratios, _ = stack.condensed(module, k, omega, tg.track.params, Kg / 2)
-        u = ground.surface_response(tg.soil.layers, k, omega, tg.contact_width, y, grid.table)
-        return (Kg * ratios[-1] / d1)[:, None] * u
+        key = (k.tobytes(), omega.tobytes())
+        if key not in kept:
+            Kg = 2.0 * tg.foundation(k, omega, grid.table)
+            d1, ratios, _ = stack.condensed(module, k, omega, tg.track.params, Kg / 2)
+            u = ground.surface_response(tg.soil.layers, k, omega, tg.contact_width, y,
+                                        grid.table)
+            kept.clear()
+            kept[key] = (Kg * ratios[-1] / d1)[:, None] * u
+        return kept[key]
 
-    return _moving_sum(v, xi, grid, values)
+    return values
+
+
+@dataclass(frozen=True)
+class GroundHistories:
+    """The ground's surface at fixed points while a train's static loads pass (SI units)."""
+
+    t: np.ndarray              # (n_t,) s
+    points: np.ndarray         # (n_points, 2): x along the track, y from its centre line, m
+    displacement: np.ndarray   # (n_points, n_t) m, positive downward
+    velocity: np.ndarray       # (n_points, n_t) m/s
+
+
+def ground_histories(tg: TrackOnGround, v: float, loads, positions, points, t,
+                     grid: SpeedGrid | None = None) -> GroundHistories:
+    """Quasi-static ground vibration: the surface at ``points`` ((x, y) pairs, m) at times
+    ``t`` (s) while wheels with static ``loads`` (N each, on one rail; the other rail's
+    mirror is implied by the half track) at ``positions`` ``l_i`` (m behind the first) run
+    at ``v`` m/s, wheel ``i`` at ``x = v t - l_i``.  Superposes :func:`ground_vibration`
+    (displacement, and ``-v d/dxi`` for the velocity) at ``xi = x - v t + l_i`` within
+    :func:`reach` of each wheel."""
+    points = np.atleast_2d(np.asarray(points, dtype=float))
+    if points.ndim != 2 or points.shape[1] != 2 or not np.all(np.isfinite(points)):
+        raise checks.InputValueError("ground_histories: points must be finite [x, y] pairs (m)")
+    t = _xi(t)
+    loads, positions = np.asarray(loads, float), np.asarray(positions, float)
+    disp = np.zeros((points.shape[0], t.size))
+    vel = np.zeros_like(disp)
+    if grid is None:
+        grid = vibration_grid(tg, v, v, max(reach(y0) for y0 in points[:, 1]))
+    vv = np.array([float(v)])
+    for j, (x0, y0) in enumerate(points):       # a few points; each one sum over the wheels
+        xi = (x0 - v * t[None, :] + positions[:, None]).ravel()
+        L = reach(y0)
+        near = np.abs(xi) < L
+        values = _surface_values(tg, np.array([abs(y0)]), grid)
+        u, du = np.zeros(xi.size), np.zeros(xi.size)
+        # tapered over the last fifth of the reach (cos^2), the slope with the taper's own
+        a = np.clip((np.abs(xi[near]) - 0.8 * L) / (0.2 * L), 0.0, 1.0)
+        taper = np.cos(0.5 * np.pi * a) ** 2
+        dtaper = np.where((a > 0) & (a < 1), -0.5 * np.pi * np.sin(np.pi * a) / (0.2 * L),
+                          0.0) * np.sign(xi[near])
+        un = _moving_sum(vv, xi[near], grid, values)[0, 0]
+        u[near] = un * taper
+        du[near] = _moving_sum(vv, xi[near], grid, values, True)[0, 0] * taper + un * dtaper
+        disp[j] = loads @ u.reshape(positions.size, -1)
+        vel[j] = -v * (loads @ du.reshape(positions.size, -1))
+    return GroundHistories(t, points, disp, vel)
+
+
+def reach(y: float) -> float:
+    """How far along the track (m) a load's field is summed for a point ``y`` m from the
+    centre line: ``max(60 m, 10 |y|)``, tapered (``cos^2``) over its last fifth; beyond, it
+    is left out (the quasi-static field falls like one over the distance)."""
+    return max(60.0, 10.0 * abs(y))
+
 
 
 def amplification(tg: TrackOnGround, speeds, grid: SpeedGrid | None = None,
