@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 
-from fourtrack.runtime.vibration_levels import KB_CORNER, third_octave_levels, kb_f
+from fourtrack.runtime.vibration_levels import KB_CORNER, kb_f, third_octave_levels
 
 
 def test_levels_and_kb_f_of_a_sine():
@@ -112,8 +112,8 @@ def test_scenario_soil_keys_are_validated(tmp_path):
     with pytest.raises(ScenarioError, match="ground_points"):
         load(SCENARIO.format(soil=SOIL).replace("[[0.0, 5.0]]", "[[0.0]]"))
     # a passage over an irregularity on a soil is refused by run, with what to use instead
-    from fourtrack.study import plan_passages
     from fourtrack.runtime.track_on_ground import GroundError
+    from fourtrack.study import plan_passages
 
     with pytest.raises(GroundError, match="ground-vibration"):
         plan_passages(s)
