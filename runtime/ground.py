@@ -543,35 +543,15 @@ def fundamental_mode(profile: Sequence[SoilLayer], omega) -> np.ndarray:
     if w.ndim != 1 or not np.all(np.isfinite(w) & (w > 0)):
         raise checks.InputValueError("fundamental_mode: omega must be a 1-D array of "
                                      "frequencies > 0 (rad/s)")
+    from .roots import largest_real_root
+
     prof = _undamped(profile)
     c_half = prof[-1].shear_wave_speed
     c_slow = min(layer.shear_wave_speed for layer in prof)
     lo, hi = w / c_half * (1 + 1e-9), w / (0.4 * c_slow)
-    u = np.linspace(0.0, 1.0, 600)
-    kap = lo[:, None] * (hi / lo)[:, None] ** u                     # (n_omega, 600)
+    kap = lo[:, None] * (hi / lo)[:, None] ** np.linspace(0.0, 1.0, 600)   # (n_omega, 600)
 
     def g(kappa, freq):
         return np.real(1.0 / surface_flexibility(prof, kappa, freq))
 
-    val = g(kap, w[:, None])
-    change = np.sign(val[:, 1:]) * np.sign(val[:, :-1]) < 0
-    out = np.full(w.size, np.nan)
-    rows, cols = np.nonzero(change)
-    a, b = kap[rows, cols], kap[rows, cols + 1]
-    ga, gb = val[rows, cols], val[rows, cols + 1]
-    wr = w[rows]
-    for _ in range(60):
-        mid = 0.5 * (a + b)
-        gm = g(mid, wr)
-        left = np.sign(gm) == np.sign(ga)
-        a, ga = np.where(left, mid, a), np.where(left, gm, ga)
-        b, gb = np.where(left, b, mid), np.where(left, gb, gm)
-        if np.all(b - a <= 1e-12 * b):
-            break
-    root = 0.5 * (a + b)
-    # a root of 1/H has |1/H| falling towards it; at a zero of H it grows without bound
-    true = np.abs(g(root, wr)) < np.minimum(np.abs(val[rows, cols]), np.abs(val[rows, cols + 1]))
-    slowest = np.full(w.size, np.inf)
-    np.minimum.at(slowest, rows[true], wr[true] / root[true])
-    out[np.isfinite(slowest)] = slowest[np.isfinite(slowest)]
-    return out
+    return w / largest_real_root(g, kap, w)

@@ -178,3 +178,34 @@ def aberth(log_derivative: LogDerivative, roots: np.ndarray, steps: int = 30
     gap[:, np.arange(n), np.arange(n)] = np.inf
     distinct = gap.min(axis=(1, 2)) > 1e-8 * np.abs(roots).max(axis=1) if n > 1 else True
     return roots, converged & distinct & np.all(np.isfinite(roots), axis=1)
+
+
+def bisect(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], a: np.ndarray, b: np.ndarray,
+           fa: np.ndarray, args: np.ndarray, rtol: float = 1e-12) -> np.ndarray:
+    """Roots of the real ``fun(x, args)`` in brackets ``[a, b]`` where it changes sign
+    (``fa = fun(a, args)``), all at once by bisection to ``rtol`` of ``b``."""
+    for _ in range(60):
+        mid = 0.5 * (a + b)
+        fm = fun(mid, args)
+        left = np.sign(fm) == np.sign(fa)
+        a, fa = np.where(left, mid, a), np.where(left, fm, fa)
+        b = np.where(left, b, mid)
+        if np.all(b - a <= rtol * b):
+            break
+    return 0.5 * (a + b)
+
+
+def largest_real_root(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], x: np.ndarray,
+                      args: np.ndarray) -> np.ndarray:
+    """The largest root of the real ``fun(x, args)`` per row on the ascending grids ``x``
+    (rows, n) (``args`` (rows,)), NaN where there is none: every sign change refined by
+    :func:`bisect`, kept where ``|fun|`` falls to it (a root), not where it grows (a pole
+    of ``fun``, where it changes sign too)."""
+    val = fun(x, args[:, None])
+    rows, cols = np.nonzero(np.sign(val[:, 1:]) * np.sign(val[:, :-1]) < 0)
+    root = bisect(fun, x[rows, cols], x[rows, cols + 1], val[rows, cols], args[rows])
+    true = np.abs(fun(root, args[rows])) < np.minimum(np.abs(val[rows, cols]),
+                                                      np.abs(val[rows, cols + 1]))
+    largest = np.full(args.size, -np.inf)
+    np.maximum.at(largest, rows[true], root[true])
+    return np.where(np.isfinite(largest), largest, np.nan)

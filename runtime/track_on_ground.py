@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import checks, ground, stack
+from . import roots as _roots
 from .soil import SoilProfile
 from .track import Track
 
@@ -410,33 +411,6 @@ def critical_speeds(tg: TrackOnGround, v_min: float = 1.0, v_max: float | None =
     return amplification_peaks(lambda v: amplification(tg, v, grid), v_min, v_max, n_scan)
 
 
-def _real_roots_largest(fun, omega: np.ndarray, lo: float, hi: float, n: int = 600
-                        ) -> np.ndarray:
-    """The largest ``k`` in ``[lo, hi]`` with ``fun(k, omega) = 0`` (real-valued ``fun``) per
-    frequency, NaN if none: sign changes on a geometric grid refined by bisection, keeping
-    those where ``|fun|`` falls (roots), not where it grows (poles)."""
-    k = lo * (hi / lo) ** np.linspace(0.0, 1.0, n)
-    val = fun(k[None, :], omega[:, None])
-    rows, cols = np.nonzero(np.sign(val[:, 1:]) * np.sign(val[:, :-1]) < 0)
-    a, b = k[cols], k[cols + 1]
-    ga = val[rows, cols]
-    wr = omega[rows]
-    for _ in range(60):
-        mid = 0.5 * (a + b)
-        gm = fun(mid, wr)
-        left = np.sign(gm) == np.sign(ga)
-        a, ga = np.where(left, mid, a), np.where(left, gm, ga)
-        b = np.where(left, b, mid)
-        if np.all(b - a <= 1e-12 * b):
-            break
-    root = 0.5 * (a + b)
-    true = np.abs(fun(root, wr)) < np.minimum(np.abs(val[rows, cols]),
-                                               np.abs(val[rows, cols + 1]))
-    largest = np.full(omega.size, -np.inf)
-    np.maximum.at(largest, rows[true], root[true])
-    return np.where(np.isfinite(largest), largest, np.nan)
-
-
 def track_dispersion(track: Track, omega) -> np.ndarray:
     """Phase velocity (m/s) of the slowest free wave of the undamped track standing alone (its
     foundation removed) at the frequencies ``omega`` (rad/s): ``omega / k`` for the largest
@@ -453,7 +427,8 @@ def track_dispersion(track: Track, omega) -> np.ndarray:
         args = (np.zeros(k.shape),) if free else ()
         return np.real(stack.D1(module, k, w, params, *args))
 
-    return omega / _real_roots_largest(d1, omega, 1e-3, 50.0)
+    k = np.broadcast_to(np.geomspace(1e-3, 50.0, 600), (omega.size, 600))
+    return omega / _roots.largest_real_root(d1, k, omega)
 
 
 def dispersion_critical_speed(track: Track, soil: SoilProfile,
@@ -475,16 +450,7 @@ def dispersion_critical_speed(track: Track, soil: SoilProfile,
     idx = np.nonzero(np.sign(d[1:]) * np.sign(d[:-1]) < 0)[0]
     if idx.size == 0:
         return None, None
-    a, b, ga = omega[idx], omega[idx + 1], d[idx]
-    for _ in range(60):
-        mid = 0.5 * (a + b)
-        gm = gap(mid)
-        left = np.sign(gm) == np.sign(ga)
-        a, ga = np.where(left, mid, a), np.where(left, gm, ga)
-        b = np.where(left, b, mid)
-        if np.all(b - a <= 1e-10 * b):
-            break
-    w = 0.5 * (a + b)
+    w = _roots.bisect(lambda x, _: gap(x), omega[idx], omega[idx + 1], d[idx], idx, 1e-10)
     c = ground.fundamental_mode(soil.layers, w)
     i = int(np.nanargmin(c))
     return float(c[i]), float(w[i])
