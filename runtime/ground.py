@@ -249,8 +249,10 @@ def equivalent_stiffness_quad(profile: Sequence[SoilLayer], k, omega, width: flo
 STRIP_ORDER = 3
 #: The table's lowest wavenumber (rad/m): a wavelength of 6000 km.
 KAPPA_MIN = 1e-6
+#: The least damping ratio of a soil layer that the integrals over the ground accept.
+MIN_DAMPING = 5e-3
 #: Table points per unit of ``log kappa`` everywhere, and per unit of ``log kappa`` times
-#: ``xi`` in the band of the ground's free waves (``xi`` the least damping ratio, >= 1e-3).
+#: ``xi`` in the band of the ground's free waves (``xi`` the least damping ratio).
 BASE_DENSITY, WAVE_DENSITY = 12.0, 7.0
 #: The fraction of that density in the waves' near field, beyond the slowest Rayleigh wave.
 NEAR_FIELD = 0.3
@@ -300,7 +302,16 @@ class FlexibilityTable:
         w = np.abs(np.asarray(omega, float).reshape(-1))
         if w.size > 1 and not np.all(np.diff(w) > 0):
             raise ValueError("FlexibilityTable.build: |omega| must be ascending and distinct")
-        xi = max(min(layer.damping_ratio for layer in profile), 1e-3)
+        for i, layer in enumerate(profile):
+            if layer.damping_ratio < MIN_DAMPING:
+                name = "the half-space" if i == len(profile) - 1 else f"layer {i + 1}"
+                raise checks.InputValueError(
+                    f"soil: damping_ratio = {layer.damping_ratio:g} of {name} is below "
+                    f"{MIN_DAMPING:g}: the ground's free waves would be poles on the real "
+                    "wavenumber axis, which the integrals over the ground cannot resolve "
+                    "(their cost grows as 1 / damping); give the soil's damping (soils: "
+                    "0.01 to 0.05)")
+        xi = min(layer.damping_ratio for layer in profile)
         lo, hi, near = _wave_band(profile, w)
         top = profile[0]
         reach = max(1.5 * STRIP_EXTENT / b, 4.0 * float(k_max),
@@ -493,8 +504,8 @@ def equivalent_stiffness(profile: Sequence[SoilLayer], k, omega, width: float,
     Accuracy: within 1e-5 of :func:`equivalent_stiffness_quad` (adaptive quadrature to 1e-8)
     over wavenumbers 0.01 to 30 rad/m and frequencies 0.5 to 200 Hz on a layered soil with 2 %
     damping (``tests/test_ground.py``); the table resolves the peaks of the ground's free
-    waves in proportion to the soil's least damping ratio, so a soil with less than 0.1 %
-    damping is integrated as if it had 0.1 % (coarser, not refused).
+    waves in proportion to the soil's least damping ratio; below :data:`MIN_DAMPING` it is
+    refused (the waves' poles would sit on the real axis).
     """
     b = 0.5 * checks.real("equivalent_stiffness", "width", width, "m")
     if not (np.isfinite(b) and b > 0):

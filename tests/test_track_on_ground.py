@@ -137,6 +137,12 @@ def test_bad_input_is_refused(mezher):
         tog.TrackOnGround(mezher.track, mezher.soil, -1.0)
     with pytest.raises(ValueError, match="speeds"):
         tog.moving_load(mezher, [-3.0])
+    # an undamped soil: its waves' poles sit on the real axis (and the cost grows as 1 /
+    # damping), refused at once with the layer named
+    undamped = SoilProfile("elastic", "", "", (SoilLayer(np.inf, 40e6, 0.3, 2000.0, 0.0),))
+    beam = Track.from_catalog("rail_euler_ground", {"EI_rail": 6.4e6, "rhoA_rail": 60.0})
+    with pytest.raises(ValueError, match="damping_ratio = 0 of the half-space"):
+        tog.critical_speeds(tog.TrackOnGround(beam, undamped, 3.0))
 
 
 def test_ground_vibration_averages_to_the_tracks_last_layer(mezher):
