@@ -1,4 +1,5 @@
-"""A track on the layered ground: the moving constant load, the receptance at rest, critical speeds.
+"""A track on the layered ground: the receptance at rest, the moving constant load, critical
+speeds, and the ground's vibration beside the track.
 
 The track's last support is a run-time ``impedance``, here the ground's.  A half-track model
 carries half the load, so it rests on half of the strip of width ``contact_width`` under the
@@ -11,15 +12,17 @@ are taken by quadrature over real wavenumbers.  ``f(-k, -omega) = conj f(k, omeg
 loads give real displacements), so one half line suffices: Gauss–Legendre rules of order
 :data:`QUAD_ORDER` on geometric panels (ratio :data:`QUAD_RATIO`) from :data:`K_LO` to
 :data:`K_HI` rad/m; beyond ``K_HI`` the bending stiffness makes ``f ~ k^-4``, and the tail
-``f(K_HI) K_HI / 3`` is added; below ``K_LO`` ``f`` grows only like ``A + B log(1 / k)`` (a line
-load on the ground), and ``K_LO (f(K_LO) + B)`` is added, ``B`` from ``f`` at ``K_LO`` and ``10
-K_LO``.  For a moving constant load (``Omega = 0``,
-``omega = -v k``) the nodes are placed in the frequency the ground sees, ``s = v k``, on one
-grid for all speeds, so that one :class:`~fourtrack.runtime.ground.FlexibilityTable` serves a
-whole amplification curve.  Accuracy: the rule is converged to ~1e-9 (halving the panels);
+``f(K_HI) K_HI / 3`` is added; below ``K_LO`` ``f`` grows only like ``A + B log(1 / k)`` (a
+line load on the ground), and ``K_LO (f(K_LO) + B)`` is added, ``B`` from ``f`` at ``K_LO``
+and a node above it.  For a moving constant load (``Omega = 0``, ``omega = -v k``) the
+nodes are placed in the frequency the ground sees, ``s = v k``, on one grid for all speeds,
+so that one :class:`~fourtrack.runtime.ground.FlexibilityTable` serves a whole
+amplification curve.  Accuracy: the rule is converged to ~1e-9 (halving the panels);
 against QUADPACK over ``k`` with the ground stiffness built afresh at every wavenumber, 3e-7
 of the largest deflection for a moving load near the critical speed and 9e-6 for the
 receptance at rest (``tests/test_track_on_ground.py``): the ground stiffness's own ~1e-5.
+The ground's surface beside the track (:func:`ground_vibration`, :func:`ground_histories`)
+uses panels narrow enough for ``exp(i k xi)`` over the distances the points need.
 """
 
 from __future__ import annotations
@@ -226,12 +229,11 @@ def moving_load(tg: TrackOnGround, speeds, xi=0.0, layer: int = 0,
 
 
 def _moving_sum(vm: np.ndarray, xi: np.ndarray, grid: SpeedGrid, values,
-                derivative: bool = False, k_max: float | None = None) -> np.ndarray:
+                derivative: bool = False) -> np.ndarray:
     """``1/pi Re int_0^inf f(k, -v k) exp(i k xi) dk`` for every speed ``vm`` (> 0) on the
     speed grid, ``values(k, omega) -> f`` of shape (points, m); returns (speeds, m, n_xi).
     With ``derivative`` the ``xi``-derivative (``i k f``; its tails are left out: ``k f``
-    vanishes at both ends).  ``k_max``: nodes above it left out (``f`` negligible there),
-    and the upper tail with them."""
+    vanishes at both ends)."""
     if vm.min() * K_LO < grid.edges[0] * (1 - 1e-12) or vm.max() * K_HI > grid.edges[-1] * (
             1 + 1e-12):
         raise ValueError("moving_load: the speed grid does not cover these speeds")
@@ -240,8 +242,6 @@ def _moving_sum(vm: np.ndarray, xi: np.ndarray, grid: SpeedGrid, values,
     lo = np.clip(np.searchsorted(grid.edges, vm * K_LO, side="right") - 1, 0, last - 1)
     hi = np.clip(np.searchsorted(grid.edges, vm * K_HI, side="left"), lo + 1, last)
     use = (grid.panel[None, :] >= lo[:, None]) & (grid.panel[None, :] < hi[:, None])
-    if k_max is not None:
-        use &= grid.s[None, :] <= k_max * vm[:, None]
     rows, cols = np.nonzero(use)
     k = grid.s[cols] / vm[rows]
     # the tails' points in s: each range's ends and the first node of its first panel
@@ -264,9 +264,6 @@ def _moving_sum(vm: np.ndarray, xi: np.ndarray, grid: SpeedGrid, values,
     if derivative:
         return np.real(body) / np.pi
     tail_f = f[n:].reshape(vm.size, 3, m).transpose(0, 2, 1)      # (speeds, m, 3)
-    if k_max is not None:
-        tail_f = tail_f.copy()
-        tail_f[..., 2] = 0.0
     tails = _tails(tail_f, (ends / vm[:, None])[:, None, :], xi, lambda u: np.exp(1j * u))
     return np.real(body + tails) / np.pi
 
