@@ -370,10 +370,11 @@ def ground_histories(tg: TrackOnGround, v: float, loads, positions, points, t,
 
 def reach(y: float) -> float:
     """How far along the track (m) a load's field is summed for a point ``y`` m from the
-    centre line: ``max(60 m, 10 |y|)``, tapered (``cos^2``) over its last fifth; beyond, it
-    is left out (the quasi-static field falls like one over the distance)."""
+    centre line: ``max(60 m, 10 |y|)``, tapered (``cos^2``) over its last fifth.  An
+    approximation: what is left out is the field beyond, which falls about like one over the
+    distance in displacement (a few % of its peak 60 m along the centre line) and faster in
+    velocity."""
     return max(60.0, 10.0 * abs(y))
-
 
 
 def amplification(tg: TrackOnGround, speeds, grid: SpeedGrid | None = None,
