@@ -501,9 +501,11 @@ def equivalent_stiffness(profile: Sequence[SoilLayer], k, omega, width: float,
     ``H_zz`` is evaluated once per distinct ``|omega|`` on a :class:`FlexibilityTable` (pass
     one built for these frequencies to reuse it) and the integral taken over the images of its
     intervals; beyond the table the static asymptote of the top layer in closed form.
-    Accuracy: within 1e-5 of :func:`equivalent_stiffness_quad` (adaptive quadrature to 1e-8)
-    over wavenumbers 0.01 to 30 rad/m and frequencies 0.5 to 200 Hz on a layered soil with 2 %
-    damping (``tests/test_ground.py``); the table resolves the peaks of the ground's free
+    Accuracy: within 1e-5 of QUADPACK (to 1e-10) at (0.05 rad/m, 2 Hz), (2, 30) and (12, 150)
+    on soil profile 3 with 5 % damping, seen 1e-7 .. 2.5e-6 (``tests/test_ground.py``); spot
+    checks from 0.01 to 30 rad/m and 0.5 to 200 Hz at 2 % damping against the adaptive
+    :func:`equivalent_stiffness_quad` gave at most 3.4e-6 (not a test); the table resolves the
+    peaks of the ground's free
     waves in proportion to the soil's least damping ratio; below :data:`MIN_DAMPING` it is
     refused (the waves' poles would sit on the real axis).
     """
