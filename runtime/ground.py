@@ -504,10 +504,9 @@ def equivalent_stiffness(profile: Sequence[SoilLayer], k, omega, width: float,
     Accuracy: within 1e-5 of QUADPACK (to 1e-10) at (0.05 rad/m, 2 Hz), (2, 30) and (12, 150)
     on soil profile 3 with 5 % damping, seen 1e-7 .. 2.5e-6 (``tests/test_ground.py``); spot
     checks from 0.01 to 30 rad/m and 0.5 to 200 Hz at 2 % damping against the adaptive
-    :func:`equivalent_stiffness_quad` gave at most 3.4e-6 (not a test); the table resolves the
-    peaks of the ground's free
-    waves in proportion to the soil's least damping ratio; below :data:`MIN_DAMPING` it is
-    refused (the waves' poles would sit on the real axis).
+    :func:`equivalent_stiffness_quad` gave at most 3.4e-6 (not a test).  The table resolves
+    the peaks of the ground's free waves in proportion to the soil's least damping ratio;
+    below :data:`MIN_DAMPING` it is refused (the waves' poles would sit on the real axis).
     """
     b = 0.5 * checks.real("equivalent_stiffness", "width", width, "m")
     if not (np.isfinite(b) and b > 0):
