@@ -349,11 +349,16 @@ def ground_histories(tg: TrackOnGround, v: float, loads, positions, points, t,
     if grid is None:
         grid = vibration_grid(tg, v, v, max(reach(y0) for y0 in points[:, 1]))
     vv = np.array([float(v)])
+    # the track's press on the ground and the surface at every distance, once for all points
+    distances, column = np.unique(np.abs(points[:, 1]), return_inverse=True)
+    every = _surface_values(tg, distances, grid)
     for j, (x0, y0) in enumerate(points):       # a few points; each one sum over the wheels
         xi = (x0 - v * t[None, :] + positions[:, None]).ravel()
         L = reach(y0)
         near = np.abs(xi) < L
-        values = _surface_values(tg, np.array([abs(y0)]), grid)
+        def values(k, omega, c=column[j]):
+            return every(k, omega)[:, c:c + 1]
+
         u, du = np.zeros(xi.size), np.zeros(xi.size)
         # tapered over the last fifth of the reach (cos^2), the slope with the taper's own
         a = np.clip((np.abs(xi[near]) - 0.8 * L) / (0.2 * L), 0.0, 1.0)
@@ -429,8 +434,9 @@ def track_dispersion(track: Track, omega) -> np.ndarray:
     return omega / _roots.largest_real_root(d1, k, omega)
 
 
-def dispersion_critical_speed(track: Track, soil: SoilProfile,
-                              omega: np.ndarray | None = None) -> tuple[float | None, float | None]:
+def dispersion_critical_speed(track: Track, soil: SoilProfile, omega: np.ndarray | None = None,
+                              curves: tuple[np.ndarray, np.ndarray] | None = None
+                              ) -> tuple[float | None, float | None]:
     """The lowest phase velocity (m/s) at which the track's dispersion curve
     (:func:`track_dispersion`) meets the ground's fundamental mode (:func:`~fourtrack.runtime.
     ground.fundamental_mode`), and its frequency (rad/s); ``(None, None)`` if they do not meet.
@@ -438,13 +444,14 @@ def dispersion_critical_speed(track: Track, soil: SoilProfile,
     The curves are compared on ``omega`` (default 400 geometric frequencies, 0.1 to 2000
     rad/s) and every crossing refined by bisection to 1e-10 (the simplified analysis of
     Mezher et al. 2016: the track without the ground against the ground without the track).
+    ``curves``: the two phase velocities at ``omega``, if already at hand.
     """
     omega = np.geomspace(0.1, 2000.0, 400) if omega is None else np.asarray(omega, float)
 
     def gap(w):
         return track_dispersion(track, w) - ground.fundamental_mode(soil.layers, w)
 
-    d = gap(omega)
+    d = gap(omega) if curves is None else curves[0] - curves[1]
     idx = np.nonzero(np.sign(d[1:]) * np.sign(d[:-1]) < 0)[0]
     if idx.size == 0:
         return None, None
