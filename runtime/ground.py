@@ -249,6 +249,9 @@ def equivalent_stiffness_quad(profile: Sequence[SoilLayer], k, omega, width: flo
 STRIP_ORDER = 3
 #: The table's lowest wavenumber (rad/m): a wavelength of 6000 km.
 KAPPA_MIN = 1e-6
+#: The frequency (rad/s) that stands for ``omega -> 0+``: hysteretic damping acting, no
+#: inertia (the quasi-static limit of a moving load).
+QUASI_STATIC = 1e-12
 #: The least damping ratio of a soil layer that the integrals over the ground accept.
 MIN_DAMPING = 5e-3
 #: Table points per unit of ``log kappa`` everywhere, and per unit of ``log kappa`` times
@@ -524,13 +527,21 @@ def equivalent_stiffness(profile: Sequence[SoilLayer], k, omega, width: float,
     rows = np.clip(rows, 0, table.omega.size - 1)
     if not np.array_equal(table.omega[rows], w_abs):
         raise ValueError("equivalent_stiffness: the table was not built for these frequencies")
-    inner, Y = _strip_integral(table, rows, k.reshape(-1), b)
-    top = profile[0]
-    tail = (1 - top.poisson_ratio) / (top.shear_modulus * (
-        1 + 2j * top.damping_ratio * np.sign(w_abs))) / (4 * b ** 2 * Y ** 2)
-    K = np.pi / (inner + tail)
+    K = strip_stiffness(profile, table, rows, k.reshape(-1), b)
     K = np.where(omega.reshape(-1) < 0, np.conj(K), K)
     return K.reshape(k.shape)
+
+
+def strip_stiffness(profile: Sequence[SoilLayer], table: FlexibilityTable, rows: np.ndarray,
+                    k: np.ndarray, b: float) -> np.ndarray:
+    """``K_g`` (N/m^2) at the wavenumbers ``k`` (1-D) and the frequencies ``table.omega[rows]``
+    (>= 0) of a strip ``2 b`` wide: the strip integral and, beyond the table, the top layer's
+    static asymptote in closed form (:func:`equivalent_stiffness`)."""
+    inner, Y = _strip_integral(table, rows, k, b)
+    top = profile[0]
+    tail = (1 - top.poisson_ratio) / (top.shear_modulus * (
+        1 + 2j * top.damping_ratio * np.sign(table.omega[rows]))) / (4 * b ** 2 * Y ** 2)
+    return np.pi / (inner + tail)
 
 
 def _undamped(profile: Sequence[SoilLayer]) -> list[SoilLayer]:

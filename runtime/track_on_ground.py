@@ -47,13 +47,38 @@ def _ends(a: np.ndarray, c: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.stack(np.broadcast_arrays(a, c, b), axis=-1)
 
 
-def _tails(f: np.ndarray, k: np.ndarray, xi: np.ndarray, phase) -> np.ndarray:
-    """``int_0^a + int_b^inf`` of ``f(k) phase(k xi)`` from ``f`` at ``k = (a, c, b)`` (last
-    axis): ``a (f(a) + B)`` with ``f ~ A + B log(1 / k)`` below ``a`` (``B`` from ``f(a)`` and
-    ``f(c)``), and ``f(b) b / 3`` with ``f ~ k^-4`` above ``b``."""
+def _tails(f: np.ndarray, k: np.ndarray, xi: np.ndarray, phase: str = "cos") -> np.ndarray:
+    """``int_0^a + int_b^inf`` of ``f(k) p(k xi)`` from ``f`` at ``k = (a, c, b)`` (last
+    axis), ``p`` the ``phase``: ``"cos"``, ``"+"`` (``exp(i u)``) or ``"-"`` (``exp(-i u)``).
+
+    Below ``a``: ``a (f(a) + B) p(a xi)`` with ``f ~ A + B log(1 / k)`` (``B`` from ``f(a)``
+    and ``f(c)``; ``a xi`` is small).  Above ``b``: ``f ~ f(b) (b / k)^4``, whose integral with
+    the phase is ``b f(b) E_4(-i b xi)`` (the generalised exponential integral; ``b f(b) / 3``
+    at ``xi = 0``), so that a tail far from the load oscillates as it should."""
     a, c, b = (k[..., i:i + 1] for i in range(3))
     slope = (f[..., 0:1] - f[..., 1:2]) / np.log(c / a)
-    return a * (f[..., 0:1] + slope) * phase(a * xi) + b / 3 * f[..., 2:3] * phase(b * xi)
+    x = b * xi
+    if phase == "cos":
+        low, high = np.cos(a * xi), 0.5 * (_e4(x) + _e4(-x))
+    elif phase in ("+", "-"):
+        sign = 1.0 if phase == "+" else -1.0
+        low, high = np.exp(1j * sign * a * xi), _e4(sign * x)
+    else:
+        raise ValueError(f"_tails: phase = {phase!r}; allowed: 'cos', '+', '-'")
+    return a * (f[..., 0:1] + slope) * low + b * f[..., 2:3] * high
+
+
+def _e4(x: np.ndarray) -> np.ndarray:
+    """``int_1^inf t^-4 exp(i x t) dt = E_4(-i x)`` (real ``x``), by the recurrence
+    ``E_n(z) = (exp(-z) - z E_{n-1}(z)) / (n - 1)`` from ``E_1`` (1/3 at ``x = 0``)."""
+    from scipy.special import exp1
+
+    x = np.asarray(x, dtype=float)
+    z = -1j * np.where(x == 0, 1.0, x)
+    e = exp1(z)
+    for n in (2, 3, 4):
+        e = (np.exp(-z) - z * e) / (n - 1)
+    return np.where(x == 0, 1.0 / 3.0, e)
 
 
 class GroundError(checks.InputValueError):
@@ -150,7 +175,7 @@ def receptance_at_rest(tg: TrackOnGround, Omega, xi=0.0, layer: int = 0) -> np.n
     ends = _ends(np.array(K_LO), np.array(10 * K_LO), np.array(K_HI))
     f = tg.kernel(np.concatenate([k, ends])[None, :], Omega[:, None], layer, table)
     body = (f[:, :-3] * wk) @ np.cos(np.outer(k, xi))
-    return (body + _tails(f[:, -3:], ends, xi, np.cos)) / np.pi
+    return (body + _tails(f[:, -3:], ends, xi)) / np.pi
 
 
 @dataclass(frozen=True)
@@ -179,7 +204,7 @@ class SpeedGrid:
 
 
 #: The frequency (rad/s) of the quasi-static limit ``v -> 0+`` of a moving load.
-QUASI_STATIC = 1e-12
+QUASI_STATIC = ground.QUASI_STATIC
 
 
 def static_deflection(tg: TrackOnGround, xi=0.0, layer: int = 0, quasi_static: bool = False,
@@ -198,7 +223,7 @@ def static_deflection(tg: TrackOnGround, xi=0.0, layer: int = 0, quasi_static: b
         omega = np.zeros(kk.shape)
         table = grid.table if grid is not None else tg.table(np.zeros(1))
     f = tg.kernel(kk, omega, layer, table)
-    w = (f[:-3] * wk) @ np.cos(np.outer(k, xi)) + _tails(f[-3:], ends, xi, np.cos)
+    w = (f[:-3] * wk) @ np.cos(np.outer(k, xi)) + _tails(f[-3:], ends, xi)
     return np.real(w) / np.pi
 
 
@@ -264,7 +289,7 @@ def _moving_sum(vm: np.ndarray, xi: np.ndarray, grid: SpeedGrid, values,
     if derivative:
         return np.real(body) / np.pi
     tail_f = f[n:].reshape(vm.size, 3, m).transpose(0, 2, 1)      # (speeds, m, 3)
-    tails = _tails(tail_f, (ends / vm[:, None])[:, None, :], xi, lambda u: np.exp(1j * u))
+    tails = _tails(tail_f, (ends / vm[:, None])[:, None, :], xi, "+")
     return np.real(body + tails) / np.pi
 
 
