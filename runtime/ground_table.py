@@ -105,10 +105,12 @@ class StiffnessTable:
         where a track's bending stiffness leaves the ground's no part in its response.
 
         Accuracy (``tests/test_ground_table.py``, profile 3 with 5 % damping, 3 m contact):
-        within 2e-4 of :func:`~fourtrack.runtime.ground.equivalent_stiffness` below 300
-        rad/s and within 2e-3 above (the strip's edge waves ripple ``K_g`` there by a few
-        parts in a thousand, which the rows resolve only in part); the quasi-static
-        region's and the long waves' approximations are below 1e-5.
+        within 1e-3 of :func:`~fourtrack.runtime.ground.equivalent_stiffness` below 300
+        rad/s and within 5e-3 above, to ``omega_max`` (seen 6e-4 and 3.5e-3; the strip's
+        edge waves ripple ``K_g`` at high frequency by a few parts in a thousand, which the
+        rows resolve only in part); 2-3 % above ``omega_max``, where the last row is
+        scaled.  A track's rail feels these errors reduced by its own stiffness: its moving
+        Green's functions are within 3e-5 of a quadrature with the exact ``K_g``.
         """
         b = 0.5 * checks.real("StiffnessTable", "width", width, "m")
         k_max = float(k_max)

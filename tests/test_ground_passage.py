@@ -1,0 +1,180 @@
+"""Passages on the ground: the tabulated ground stiffness against the strip integral, the
+moving harmonic load's Green's functions against an independent quadrature, the moving
+constant load and the receptance at rest, the interpolation over frequency against direct
+values, and the whole passage against the residue method on a Kelvin–Voigt foundation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fourtrack.runtime import ground, ground_passage, simulation
+from fourtrack.runtime import track_on_ground as tog
+from fourtrack.runtime.irregularity import CosineDip
+from fourtrack.runtime.resources import ResourceError
+from fourtrack.runtime.soil import load_soil
+from fourtrack.runtime.track import Track
+from fourtrack.runtime.train import Train, Vehicle
+
+
+@pytest.fixture(scope="module")
+def mezher():
+    """The ballasted track of Mezher et al. (2016) on soil profile 3 and its stiffness table."""
+    track = Track.from_catalog("ballasted_track_ground", "ballasted_track_ground_mezher")
+    tg = tog.TrackOnGround(track, load_soil("mezher_profile_3"), 3.0)
+    return tg, ground_passage.stiffness_table(tg)
+
+
+@pytest.fixture(scope="module")
+def bogie():
+    return Train((Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper"),))
+
+
+def test_stiffness_table_against_the_strip_integral(mezher):
+    """The table against :func:`ground.equivalent_stiffness` (itself within 1e-5 of
+    QUADPACK) at random points over the table's range, both signs of ``omega``: within
+    1e-3 below 300 rad/s and 5e-3 above (the strip's edge waves), as its docstring states
+    (seen 5e-4 and 3.5e-3)."""
+    tg, table = mezher
+    rng = np.random.default_rng(7)
+    n = 600
+    k = np.exp(rng.uniform(np.log(1e-4), np.log(ground_passage.GROUND_REACH), n))
+    w = np.exp(rng.uniform(np.log(1e-2), np.log(ground_passage.OMEGA_TABLE), n))
+    w = w * rng.choice([-1.0, 1.0], n)
+    err = np.abs(table(k, w) / ground.equivalent_stiffness(tg.soil.layers, k, w, 3.0) - 1)
+    low = np.abs(w) < 300
+    assert err[low].max() < 1e-3
+    assert err[~low].max() < 5e-3
+
+
+def _reference(tg, v, Omega, xi, layer=0):
+    """``G(xi, Omega, v)`` by a rule of its own, the ground's stiffness computed afresh at
+    every node (no table): Gauss–Legendre 8 on one panel to 1e-3 rad/m and geometric panels
+    (ratio 1.03) to 40 rad/m, an edge at ``k = Omega / v`` (where ``omega`` changes sign),
+    the ``k^-4`` tail beyond.  (Checked once against QUADPACK over ``k``: the package's
+    values agreed with both to 3e-5 of the point receptance at 30 and 300 rad/s, 70 m/s.)"""
+    edges = np.unique(np.concatenate([[0.0], np.geomspace(1e-3, 40.0, 360), [Omega / v]]))
+    t, wt = np.polynomial.legendre.leggauss(8)
+    half = 0.5 * np.diff(edges)[:, None]
+    k = (0.5 * (edges[1:] + edges[:-1])[:, None] + half * t).ravel()
+    wk = (half * wt).ravel()
+    total = 0.0
+    for sign in (1.0, -1.0):
+        f = tg.kernel(k, Omega - sign * v * k, layer)
+        total = total + (f * wk) @ np.exp(1j * sign * np.outer(k, xi))
+        f_end = tg.kernel(np.array([40.0]), np.array([Omega - sign * v * 40.0]), layer)
+        total = total + 40.0 * f_end * tog._e4(sign * 40.0 * np.asarray(xi))
+    return total / (2 * np.pi)
+
+
+def test_moving_receptance_against_an_independent_quadrature(mezher):
+    """Rail under the load and 2.5 m ahead and behind at 70 m/s (near the soil's critical
+    speed), 300 rad/s: within 1e-4 of the point receptance (the table's accuracy; seen
+    3e-5)."""
+    tg, table = mezher
+    Omega = 300.0
+    xi = np.array([0.0, 2.5, -2.5])
+    G = ground_passage.moving_receptance(tg, 70.0, [Omega], xi, table)[0, 0]
+    ref = _reference(tg, 70.0, Omega, xi)
+    assert np.abs(G - ref).max() < 1e-4 * abs(ref[0])
+
+
+def test_zero_frequency_is_the_moving_constant_load(mezher):
+    """At ``Omega = 0`` the Green's functions are the moving load's, which
+    :func:`track_on_ground.moving_load` computes on its own rule and tables: rail and
+    ballast within 1e-5 (seen 2e-6 and 5e-6), and real."""
+    tg, table = mezher
+    xi = np.array([0.0, 2.5, -2.5, 10.0])
+    G = ground_passage.moving_receptance(tg, 70.0, [0.0], xi, table)[0]
+    for layer in (0, 2):
+        ref = tog.moving_load(tg, [70.0], xi, layer=layer)[0]
+        assert np.abs(G[layer] - ref).max() < 1e-5 * np.abs(ref).max()
+    assert np.abs(G.imag).max() < 1e-12 * np.abs(G).max()
+
+
+def test_slow_load_is_the_receptance_at_rest(mezher):
+    """As ``v -> 0`` the moving harmonic load stands still: at 1 mm/s, 30 and 300 rad/s,
+    within 1e-4 of :func:`track_on_ground.receptance_at_rest` (its own rule, tables at the
+    exact frequencies)."""
+    tg, table = mezher
+    Omega = np.array([30.0, 300.0])
+    xi = np.array([0.0, 1.5])
+    G = ground_passage.moving_receptance(tg, 1e-3, Omega, xi, table)[:, 0]
+    ref = tog.receptance_at_rest(tg, Omega, xi)
+    assert np.abs(G - ref).max() < 1e-4 * np.abs(ref).max()
+
+
+def test_interpolation_over_frequency_meets_its_tolerance(mezher, bogie):
+    """The spline through the adaptive nodes against values computed directly at FFT
+    frequencies between nodes, at 100 m/s (above the top layer's shear wave speed, where the
+    Green's functions are sharpest near Omega = 0): within 1e-5 of the peak."""
+    tg, table = mezher
+    dip = CosineDip(start=10.0, length=2.0, depth=1e-3)
+    grid = ground_passage.passage_grid(bogie, 100.0, dip)
+    Omega = grid.Omega[:grid.Omega.size // 4]
+    xi = np.array([0.0, 2.5, -2.5])
+    spline = ground_passage.receptance_spline(tg, 100.0, Omega, xi, table)
+    x = spline.x
+    at = np.searchsorted(Omega, x)                     # the nodes' indices in Omega
+    gaps = np.nonzero(np.diff(at) > 1)[0]
+    picks = gaps[np.linspace(0, gaps.size - 1, 40).astype(int)]
+    between = Omega[(at[picks] + at[picks + 1]) // 2]
+    assert not np.any(np.isin(between, x))
+    direct = ground_passage.moving_receptance(tg, 100.0, between, xi, table)
+    peak = np.abs(spline(x)).max(axis=(0, 2))
+    err = (np.abs(spline(between) - direct).max(axis=-1) / peak).max()
+    assert err < 1e-5
+
+
+@pytest.mark.parametrize("v", [40.0, 100.0])
+def test_passage_on_a_kelvin_voigt_foundation_is_the_residue_methods(bogie, v):
+    """The whole passage (adaptive quadrature, interpolation over frequency, dense contact
+    solve, plain window) with the ground replaced by the Kelvin–Voigt foundation of
+    ``rail_euler`` (a rational kernel, whose Green's functions the residue method takes
+    exactly) against :func:`simulation.simulate` on the same grid: forces, wheels, rail,
+    every vehicle DOF and the dead load under the wheels within 1e-7 of their peaks (seen
+    3e-9)."""
+    kv = Track.from_catalog("rail_euler", "rail_euler_paper")
+    p = kv.params
+    beam = Track.from_catalog("rail_euler_ground",
+                              {"EI_rail": p["EI_rail"], "rhoA_rail": p["rhoA_rail"]})
+    tg = tog.TrackOnGround(beam, load_soil("soft_half_space"), 1.0)
+
+    def support(k, omega):       # the whole strip's stiffness: twice the half track's
+        return 2.0 * (p["k_support"] + 1j * np.asarray(omega) * p["c_support"]) + 0 * k
+
+    dip = CosineDip(start=10.0, length=2.0, depth=1e-3)
+    grid = ground_passage.passage_grid(bogie, v, dip)
+    with pytest.warns() if v > 90 else _nothing():
+        a = ground_passage.simulate(tg, bogie, v, dip, grid=grid, table=support)
+        b = simulation.simulate(kv, bogie, v, dip, grid=grid)
+    np.testing.assert_allclose(a.time, b.time, rtol=0, atol=1e-12)
+    for name in ("contact_force", "wheel_displacement", "rail_displacement"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert np.abs(x - y).max() < 1e-7 * np.abs(y).max(), name
+    for x, y in zip(a.vehicle_dofs, b.vehicle_dofs, strict=True):
+        assert np.abs(x - y).max() < 1e-7 * np.abs(y).max()
+    np.testing.assert_allclose(a.rail_dead_load, b.rail_dead_load, rtol=1e-7)
+
+
+class _nothing:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+
+def test_ground_passage_refuses_what_it_cannot_compute(mezher, bogie, monkeypatch):
+    tg, table = mezher
+    dip = CosineDip(start=10.0, length=2.0, depth=1e-3)
+    expo = simulation.choose_grid(bogie, 70.0, dip)
+    with pytest.raises(tog.GroundError, match="plain window"):
+        ground_passage.simulate(tg, bogie, 70.0, dip, grid=expo, table=table)
+    stiff = Train((Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper",
+                                        overrides={"c1": 0.0, "c2": 0.0}),))
+    with pytest.raises(tog.GroundError, match="undamped.*give the suspension some damping"):
+        ground_passage.passage_grid(stiff, 70.0, dip)
+    monkeypatch.setenv("FOURTRACK_MEMORY_GB", "0.01")
+    with pytest.raises(ResourceError, match="on the ground"):
+        ground_passage.simulate(tg, bogie, 70.0, dip, table=table)
