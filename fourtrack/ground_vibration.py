@@ -3,9 +3,11 @@
 The study of ``fourtrack ground-vibration SCENARIO``: a scenario with ``[soil]`` and ``[output]
 ground_points``; at every speed and point the surface's vertical displacement and velocity
 while the train passes, the velocity's one-third-octave levels (dB re 1e-9 m/s) and its
-``KB_Fmax`` (DIN 4150-2); JSON and figures.  Only the static wheel loads move: the dynamic
-forces of irregularities on a soil are not built yet (the README says so).  Computations:
-``runtime/track_on_ground.py``, ``runtime/vibration_levels.py``.
+``KB_Fmax`` (DIN 4150-2); JSON and figures.  Only the static wheel loads move: the ground
+vibration of the dynamic forces an irregularity causes is not built yet (the README says
+so; ``fourtrack run`` computes those forces and the track under them), so a scenario with an
+``[irregularity]`` is refused here.  Computations: ``runtime/track_on_ground.py``,
+``runtime/vibration_levels.py``.
 """
 
 from __future__ import annotations
@@ -54,6 +56,12 @@ def study(scenario: Scenario) -> list[GroundVibration]:
     if scenario.soil is None or not scenario.output.ground_points:
         raise tog.GroundError(f"{scenario.source}: ground-vibration needs [soil] and [output] "
                               "ground_points = [[x, y], ...]")
+    if scenario.passage:
+        raise tog.GroundError(
+            f"{scenario.source}: ground-vibration moves the train's static loads only; the "
+            "ground vibration of the dynamic forces over an irregularity is not built yet. "
+            "Remove [irregularity] (and wheel irregularities) here; `fourtrack run` computes "
+            "the passage's contact forces and the track on the soil")
     tg = tog.TrackOnGround(scenario.track, scenario.soil, scenario.contact_width)
     loads = scenario.train.static_wheel_loads(scenario.output.gravity)
     out = []

@@ -67,14 +67,67 @@ def common_time(scenario: Scenario) -> dict:
     return plan_passages(scenario).time_args
 
 
-def _refuse_soil(scenario: Scenario) -> None:
-    if scenario.soil is not None:
-        from fourtrack.runtime.track_on_ground import GroundError
+def _check_soil_study(scenario: Scenario) -> None:
+    """On a soil a study computes passages over a rail irregularity (contact forces, wheels,
+    the layers under the contacts); refuse what it does not compute there, naming it."""
+    if scenario.soil is None:
+        return
+    from fourtrack.runtime.track_on_ground import GroundError
 
+    o = scenario.output
+    missing = [what for what, asked in (
+        ("fixed points (output.points)", o.points),
+        ("snapshots (output.snapshot_times)", o.snapshot_times),
+        ("wheel irregularities", scenario.wheel_irregularities),
+        ("a stationary random response ([spectrum])", scenario.spectrum is not None),
+        ("the receptance (output.receptance)", o.receptance_hz),
+        ("ground points (output.ground_points; `fourtrack ground-vibration` computes the "
+         "ground's quasi-static vibration)", o.ground_points and scenario.passage),
+        ("a harmonic irregularity's steady state",
+         isinstance(scenario.irregularity, Harmonic))) if asked]
+    if missing:
         raise GroundError(
-            f"{scenario.source}: passages over irregularities on a soil are not built yet; "
-            "`fourtrack ground-vibration SCENARIO` computes the ground's vibration from the "
-            "train's static loads, `fourtrack critical-speed` the critical speed")
+            f"{scenario.source}: on a soil a study computes passages over a cosine dip or a "
+            f"sampled rail profile; not computed there: {', '.join(missing)}. "
+            "`fourtrack ground-vibration` gives the ground's surface beside the track, "
+            "`fourtrack critical-speed` the critical speed")
+    if not scenario.passage:
+        raise GroundError(
+            f"{scenario.source}: nothing to run over: give an [irregularity] for a passage on "
+            "the soil, or use `fourtrack ground-vibration` for the ground beside the track")
+
+
+def _track_on_ground(scenario: Scenario):
+    from fourtrack.runtime.track_on_ground import TrackOnGround
+
+    return TrackOnGround(scenario.track, scenario.soil, scenario.contact_width)
+
+
+def _plan_on_ground(scenario: Scenario) -> StudyPlan:
+    """The plain window (real frequencies: the soil's hysteretic damping has no continuation
+    to the exponential window's complex ones), one time axis for every speed."""
+    from fourtrack.runtime import ground_passage
+
+    o, irr, train = scenario.output, scenario.irregularity, scenario.train
+    lo, hi = output_window(scenario)
+    grids = [ground_passage.passage_grid(train, v, irr, o.tolerance, o.f_max, None, lo)
+             for v in scenario.speeds]
+    f_top = max(g.n / (2 * g.duration) for g in grids)
+    period = max(max(g.duration for g in grids), hi - lo)
+    tg = _track_on_ground(scenario)
+    plan = {}
+    for v in scenario.speeds:
+        grid = ground_passage.passage_grid(train, v, irr, o.tolerance, f_top, period, lo)
+        resources.check(
+            f"{scenario.source}: the passage at v = {v:g} m/s on the ground",
+            ground_passage.passage_memory(tg, train, grid),
+            {"FFT grid": f"{grid.n:.4g} samples, {grid.duration:.4g} s at dt = "
+                         f"{grid.dt:.3g} s (plain window: the passage and the vehicles' "
+                         "decay)",
+             "wheels": str(train.n_wheels)},
+            "Loosen the tolerance, lower f_max, or run fewer vehicles.")
+        plan[v] = grid
+    return StudyPlan((lo, hi), plan, {"t_start": lo, "duration": period, "f_max": f_top})
 
 
 def plan_passages(scenario: Scenario) -> StudyPlan:
@@ -86,7 +139,9 @@ def plan_passages(scenario: Scenario) -> StudyPlan:
     reaches the irregularity or a given ``f_max`` is insufficient, and
     :class:`~fourtrack.runtime.resources.ResourceError` over the memory budget.
     """
-    _refuse_soil(scenario)
+    _check_soil_study(scenario)
+    if scenario.soil is not None:
+        return _plan_on_ground(scenario)
     o, irr, train = scenario.output, scenario.irregularity, scenario.train
     if isinstance(irr, Harmonic):
         pts = np.array(o.points) if o.points else np.zeros(1)
@@ -158,7 +213,7 @@ def run(scenario: Scenario, step: Step | None = None,
     ``step`` is called after each speed with a short text (progress reporting); ``plan``
     the :func:`plan_passages` of this scenario, if the caller has it already.
     """
-    _refuse_soil(scenario)
+    _check_soil_study(scenario)
     o = scenario.output
     parts = [_passage(scenario, step, plan)] if scenario.passage else []
     if scenario.spectrum is not None:
@@ -179,8 +234,17 @@ def _passage(scenario: Scenario, step: Step | None,
     o = scenario.output
     plan = plan or plan_passages(scenario)
     sims: list[Simulation] = []
+    if scenario.soil is not None:
+        from fourtrack.runtime import ground_passage
+
+        tg = _track_on_ground(scenario)
+        table = ground_passage.stiffness_table(tg)      # the same for every speed
     for v in scenario.speeds:
-        if isinstance(scenario.irregularity, Harmonic):
+        if scenario.soil is not None:
+            sims.append(ground_passage.simulate(tg, scenario.train, v, scenario.irregularity,
+                                                tol=o.tolerance, g=o.gravity, grid=plan[v],
+                                                table=table))
+        elif isinstance(scenario.irregularity, Harmonic):
             sims.append(steady_state(
                 scenario.track, scenario.train, v, scenario.irregularity, points=o.points,
                 g=o.gravity, point_margin=o.point_margin, snapshot_times=o.snapshot_times,

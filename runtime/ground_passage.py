@@ -365,6 +365,10 @@ def simulate(tg: TrackOnGround, train: Train, v: float, irregularity,
         static_load=static,
         rail_dead_load=rail_static,
         vehicle_dofs=[grid.to_time(d) for d in train.vehicle_dofs(Omega, wheel)],
+        point_displacement=np.zeros((t.size, 0)),
+        point_dead_load=np.zeros((t.size, 0)),
+        snapshots=np.zeros((0, n_layers, 0)),
+        snapshot_dead_load=np.zeros((0, n_layers, 0)),
         grid=grid,
     )
     warn_contact_loss(sim, v)

@@ -5,6 +5,8 @@ values, and the whole passage against the residue method on a Kelvin–Voigt fou
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -178,3 +180,72 @@ def test_ground_passage_refuses_what_it_cannot_compute(mezher, bogie, monkeypatc
     monkeypatch.setenv("FOURTRACK_MEMORY_GB", "0.01")
     with pytest.raises(ResourceError, match="on the ground"):
         ground_passage.simulate(tg, bogie, 70.0, dip, table=table)
+
+
+DIP_ON_SOIL = """
+[track]
+model = "ballasted_track_ground"
+parameters = "ballasted_track_ground_mezher"
+[soil]
+parameters = "mezher_profile_3"
+contact_width = 3.0
+[[vehicles]]
+model = "bogie_5dof"
+parameters = "bogie_5dof_paper"
+[motion]
+speed = 40.0
+[irregularity]
+{irregularity}
+{output}
+"""
+DIP = 'type = "cosine_dip"\nstart = 10.0\nlength = 2.0\ndepth = 1.0e-3'
+
+
+def test_run_on_a_soil(tmp_path, capsys):
+    """``fourtrack run`` on a soil: the passage's JSON; nothing moves before the leading
+    wheel reaches the dip (causality, which the plain window does not impose); the wheel
+    follows the dip (contact residual below 1e-4 of its depth); the static loads are the
+    weight of the car body share, bogie frame and wheelsets on the two wheels."""
+    from fourtrack.cli import main
+
+    path = tmp_path / "s.toml"
+    path.write_text(DIP_ON_SOIL.format(irregularity=DIP, output=""))
+    assert main(["run", str(path), "--format", "json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    t = np.array(doc["time_s"])
+    force = np.array([w["contact_force_N"] for w in doc["wheels"]]).T    # (time, wheel)
+    before = t < 10.0 / 40.0 - 0.005
+    assert before.sum() > 100
+    assert np.abs(force[before]).max() < 1e-3 * np.abs(force).max()
+    assert doc["contact_residual_m"] < 1e-4 * 1e-3
+    p = Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper").params
+    weight = (p["m_c"] + p["m_b"] + 2 * p["m_w"]) * 9.81     # a quarter car on a bogie
+    assert sum(w["static_load_N"] for w in doc["wheels"]) == pytest.approx(weight, rel=1e-9)
+
+
+@pytest.mark.parametrize(("irregularity", "output", "named"), [
+    (DIP, "[output]\npoints = [0.0]", "fixed points"),
+    (DIP, "[output]\nsnapshot_times = [0.1]\nsnapshot_x = [0.0, 10.0, 11]", "snapshots"),
+    ('type = "harmonic"\nwavelength = 1.0\namplitude = 1.0e-4', "", "harmonic"),
+    (DIP, "[output]\nground_points = [[0.0, 10.0]]", "ground points"),
+])
+def test_a_soil_study_refuses_what_it_does_not_compute(tmp_path, irregularity, output, named):
+    from fourtrack.scenario import load_scenario
+    from fourtrack.study import plan_passages
+
+    path = tmp_path / "s.toml"
+    path.write_text(DIP_ON_SOIL.format(irregularity=irregularity, output=output))
+    with pytest.raises(tog.GroundError, match=named):
+        plan_passages(load_scenario(path))
+
+
+def test_ground_vibration_refuses_an_irregularity(tmp_path):
+    """The quasi-static ground vibration does not silently drop a scenario's dip."""
+    from fourtrack import ground_vibration
+    from fourtrack.scenario import load_scenario
+
+    path = tmp_path / "s.toml"
+    path.write_text(DIP_ON_SOIL.format(irregularity=DIP,
+                                       output="[output]\nground_points = [[0.0, 10.0]]"))
+    with pytest.raises(tog.GroundError, match="static loads only"):
+        ground_vibration.study(load_scenario(path))
