@@ -656,7 +656,50 @@ def bench_ground(quick: bool) -> None:
     times, res = timed(lambda: ground_vibration.study(scen), 1, warm=False)
     row("fourtrack-ground-vibration-3-distances-quasi-static", times, None,
         note=f"bogie at 70 m/s, {res[0].histories.t.size} samples at 0, 10, 20 m: static loads "
-             "only (the dip's dynamic forces on a soil are not built)")
+             "only (the ground vibration of a dip's dynamic forces is not built)")
+    # a passage over a dip on the ground, end to end: the stiffness table, the Green's
+    # functions on their adaptive nodes, the contact solve on every FFT frequency
+    from fourtrack import results
+    from fourtrack.runtime import ground_passage
+    from fourtrack.runtime.irregularity import CosineDip
+    from fourtrack.runtime.train import Train, Vehicle
+
+    bogie = Train((Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper"),))
+    dip = CosineDip(start=10.0, length=2.0, depth=1e-3)
+    times, sim = timed(lambda: ground_passage.simulate(tg, bogie, 70.0, dip), 1, warm=False)
+    nodes = ground_passage.receptance_spline(
+        tg, 70.0, sim.grid.Omega, ground_passage.separations(bogie.wheel_positions)[0],
+        ground_passage.stiffness_table(tg)).x.size
+    row("fourtrack-ground-passage-bogie-dip-70", times, sim.grid.n // 2 + 1,
+        note=f"profile 3, 2 m 1 mm dip, tol 1e-4: {sim.grid.n // 2 + 1} FFT frequencies, "
+             f"{nodes} Green's function nodes, peak force "
+             f"{np.abs(sim.contact_force).max() / 1e3:.1f} kN (table included)")
+    scen = load_scenario(Path(__file__).parent.parent / "examples" / "soft_soil_dip.toml")
+    times, _ = timed(lambda: results.run(scen, plan=results.plan_passages(scen)), 1,
+                     warm=False)
+    row("fourtrack-ground-run-soft-soil-dip-2-speeds", times, None,
+        note="examples/soft_soil_dip.toml as `fourtrack run` computes it (40, 70 m/s)")
+    # the baseline: the Green's functions at one frequency with the ground's stiffness
+    # computed afresh at every wavenumber (Gauss-Legendre 8 on 360 geometric panels)
+    table = ground_passage.stiffness_table(tg)
+    xi = ground_passage.separations(bogie.wheel_positions)[0]
+
+    def direct(Om=300.0, v=70.0):
+        edges = np.unique(np.concatenate([[0.0], np.geomspace(1e-3, 40.0, 360), [Om / v]]))
+        t, wt = np.polynomial.legendre.leggauss(8)
+        half = 0.5 * np.diff(edges)[:, None]
+        k = (0.5 * (edges[1:] + edges[:-1])[:, None] + half * t).ravel()
+        wk = (half * wt).ravel()
+        return sum((tg.kernel(k, Om - s * v * k) * wk) @ np.exp(1j * s * np.outer(k, xi))
+                   for s in (1.0, -1.0)) / (2 * np.pi)
+
+    times, ref = timed(direct, 1, warm=False)
+    ours = ground_passage.moving_receptance(tg, 70.0, [300.0], xi, table)[0, 0]
+    row("baseline-ground-green-direct-Kg-per-frequency", times, 1,
+        err=float(np.abs(ours - ref).max() / abs(ref[xi == 0][0])),
+        note=f"1 frequency, K_g fresh at every node; err: the table's rule against it "
+             f"(x {nodes} nodes for the passage above)")
+    ROWS[-1]["nodes"] = nodes
 
 
 def table(rows: list[dict]) -> str:
@@ -694,6 +737,11 @@ def ratios(rows: list[dict]) -> str:
                        f"{by[name]['median_s'] / by[ours]['median_s']:,.1f}x")
     if pairs_g:
         out.append(pairs_g)
+    if "baseline-ground-green-direct-Kg-per-frequency" in by and \
+            "fourtrack-ground-passage-bogie-dip-70" in by:
+        b = by["baseline-ground-green-direct-Kg-per-frequency"]
+        out.append(f"  baseline direct K_g x {b['nodes']} nodes / fourtrack-ground-passage-"
+                   f"bogie-dip-70 = {b['median_s'] * b['nodes'] / by['fourtrack-ground-passage-bogie-dip-70']['median_s']:,.1f}x")
     return "\n".join(out)
 
 

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import checks
+from . import checks, resources
 
 
 @dataclass(frozen=True)
@@ -211,8 +211,6 @@ def equivalent_stiffness_quad(profile: Sequence[SoilLayer], k, omega, width: flo
         raise checks.InputValueError(f"equivalent_stiffness_quad: width = {width!r} m must "
                                      "be > 0")
     k, omega = np.broadcast_arrays(np.asarray(k, float), np.asarray(omega, float))
-    from . import resources
-
     # every integrand evaluation holds the assembled (2 n + 2)^2 system of every point, a few
     # times over; quad_vec keeps up to ~50 such evaluations of its intervals
     dofs = 2 * len(profile)
@@ -301,8 +299,6 @@ class FlexibilityTable:
         contact ``width`` (m), serving track wavenumbers up to ``k_max`` (rad/m);
         ``wave_density`` (default :data:`WAVE_DENSITY`) sets the nodes among the free
         waves."""
-        from . import resources
-
         b = 0.5 * width
         w = np.abs(np.asarray(omega, float).reshape(-1))
         if w.size > 1 and not np.all(np.diff(w) > 0):
@@ -347,9 +343,11 @@ class FlexibilityTable:
         kappa = np.exp(xn)
         values = np.empty_like(kappa, dtype=complex)
         flat_k, flat_w, flat_v = kappa.reshape(-1), np.repeat(w, n), values.reshape(-1)
-        for s in range(0, flat_k.size, _CHUNK):
+        def chunk(s: int) -> None:
             sl = slice(s, s + _CHUNK)
             flat_v[sl] = flat_k[sl] * surface_flexibility(profile, flat_k[sl], flat_w[sl])
+
+        in_threads(chunk, range(0, flat_k.size, _CHUNK))
         # the cubic through nodes j0 .. j0 + 3 on interval i (j0 = i - 1, kept inside), in
         # Newton's divided differences, then as powers of y = log kappa - x_j0
         j0 = np.clip(np.arange(n - 1) - 1, 0, n - 4)
@@ -398,7 +396,8 @@ def _strip_integral(table: FlexibilityTable, rows: np.ndarray, k: np.ndarray, b:
     top = np.empty(k.size)
     order = np.argsort(kabs, kind="stable")
     step = max(1, _CHUNK // ((n + m) * STRIP_ORDER * n_y))
-    for s in range(0, k.size, step):
+
+    def chunk(s: int) -> None:
         idx = order[s:s + step]
         kk, rr = kabs[idx][:, None], rows[idx]
         nodes = table.kappa[rr]
@@ -434,7 +433,24 @@ def _strip_integral(table: FlexibilityTable, rows: np.ndarray, k: np.ndarray, b:
             weight = (np.sin(u) / u)[..., None] * np.cos(ky[..., None] * distances)
             out[idx] = np.einsum("pig,pigy->py", base, weight)
         top[idx] = edges[:, -1]
+
+    in_threads(chunk, range(0, k.size, step))
     return (out[:, 0] if distances is None else out), top
+
+
+def in_threads(work, starts: range) -> None:
+    """``work(s)`` for every start of ``starts``, independent chunks writing disjoint parts of
+    their outputs: on one thread per core (:func:`~fourtrack.runtime.resources.threads`),
+    since numpy's array arithmetic releases the GIL."""
+    workers = resources.threads()
+    if workers > 1 and len(starts) > 1:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(workers) as pool:
+            list(pool.map(work, starts))
+    else:
+        for s in starts:
+            work(s)
 
 
 def surface_response(profile: Sequence[SoilLayer], k, omega, width: float, distances,

@@ -32,6 +32,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from . import checks, resources, stack
+from .ground import in_threads
 from .ground_table import StiffnessTable
 from .interaction import excitation, times_blocks, vehicle_forces
 from .irregularity import CosineDip, SampledProfile
@@ -180,11 +181,13 @@ def moving_receptance(tg: TrackOnGround, v: float, Omega, xi, table: StiffnessTa
 
 def _panel_sums(kernel, Omega, v, xi, rows, side, a, b):
     """``int_a^b f e^{i side k xi} dk`` of every panel by the rule on the whole panel and on
-    its two halves, each ``(P, layers, n_xi)``; in blocks of :data:`_NODES_PER_ROUND`."""
-    whole = halves = None
+    its two halves, each ``(P, layers, n_xi)``; in blocks of :data:`_NODES_PER_ROUND` nodes,
+    one thread per core (:func:`~fourtrack.runtime.ground.in_threads`)."""
     step = max(1, _NODES_PER_ROUND // (3 * QUAD_ORDER * max(1, xi.size)))
-    parts_w, parts_h = [], []
-    for s in range(0, rows.size, step):
+    starts = range(0, rows.size, step)
+    parts: list = [None] * len(starts)
+
+    def block(s: int) -> None:
         sl = slice(s, s + step)
         lo, hi = a[sl], b[sl]
         mid = 0.5 * (lo + hi)
@@ -199,11 +202,11 @@ def _panel_sums(kernel, Omega, v, xi, rows, side, a, b):
         fw0 = f[..., :q] * w0[:, None, :]
         fwh = np.concatenate([f[..., q:2 * q] * w1[:, None, :],
                               f[..., 2 * q:] * w2[:, None, :]], axis=-1)
-        parts_w.append(np.einsum("plq,pqx->plx", fw0, phase[:, :q]))
-        parts_h.append(np.einsum("plq,pqx->plx", fwh, phase[:, q:]))
-    whole = np.concatenate(parts_w)
-    halves = np.concatenate(parts_h)
-    return whole, halves
+        parts[s // step] = (np.einsum("plq,pqx->plx", fw0, phase[:, :q]),
+                            np.einsum("plq,pqx->plx", fwh, phase[:, q:]))
+
+    in_threads(block, starts)
+    return (np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]))
 
 
 def receptance_nodes(Omega: np.ndarray) -> np.ndarray:

@@ -48,6 +48,19 @@ def budget() -> float:
         return 4.0 * GIB
 
 
+def threads() -> int:
+    """Threads a computation may run on: the cores this process may use, at most
+    ``OMP_NUM_THREADS`` when that is set (Dask's workers set it to 1)."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:              # not Linux
+        cores = os.cpu_count() or 1
+    text = os.environ.get("OMP_NUM_THREADS", "")
+    if text.strip().isdigit() and int(text) > 0:
+        cores = min(cores, int(text))
+    return max(1, cores)
+
+
 def check(what: str, need: float, drivers: Mapping[str, str], advice: str) -> None:
     """Refuse ``what`` if its estimated peak ``need`` (bytes) is above :func:`budget`.
 
