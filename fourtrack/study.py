@@ -82,13 +82,11 @@ def _check_soil_study(scenario: Scenario) -> None:
         ("a stationary random response ([spectrum])", scenario.spectrum is not None),
         ("the receptance (output.receptance)", o.receptance_hz),
         ("ground points (output.ground_points; `fourtrack ground-vibration` computes the "
-         "ground's quasi-static vibration)", o.ground_points and scenario.passage),
-        ("a harmonic irregularity's steady state",
-         isinstance(scenario.irregularity, Harmonic))) if asked]
+         "ground's quasi-static vibration)", o.ground_points and scenario.passage)) if asked]
     if missing:
         raise GroundError(
-            f"{scenario.source}: on a soil a study computes passages over a cosine dip or a "
-            f"sampled rail profile; not computed there: {', '.join(missing)}. "
+            f"{scenario.source}: on a soil a study computes passages over a rail "
+            f"irregularity; not computed there: {', '.join(missing)}. "
             "`fourtrack ground-vibration` gives the ground's surface beside the track, "
             "`fourtrack critical-speed` the critical speed")
     if not scenario.passage:
@@ -109,6 +107,14 @@ def _plan_on_ground(scenario: Scenario) -> StudyPlan:
     from fourtrack.runtime import ground_passage
 
     o, irr, train = scenario.output, scenario.irregularity, scenario.train
+    if isinstance(irr, Harmonic):
+        # the steady state: one time axis over the passage of the train over x = 0
+        last = train.wheel_positions[-1]
+        dt = min(irr.wavelength / v for v in scenario.speeds) / 32
+        lo = min(-o.point_margin / v for v in scenario.speeds)
+        hi = max((last + o.point_margin) / v for v in scenario.speeds)
+        time = np.arange(np.floor(lo / dt), np.ceil(hi / dt) + 1) * dt
+        return StudyPlan((lo, hi), {}, {"time": time})
     lo, hi = output_window(scenario)
     grids = [ground_passage.passage_grid(train, v, irr, o.tolerance, o.f_max, None, lo)
              for v in scenario.speeds]
@@ -240,7 +246,11 @@ def _passage(scenario: Scenario, step: Step | None,
         tg = _track_on_ground(scenario)
         table = ground_passage.stiffness_table(tg)      # the same for every speed
     for v in scenario.speeds:
-        if scenario.soil is not None:
+        if scenario.soil is not None and isinstance(scenario.irregularity, Harmonic):
+            sims.append(ground_passage.steady_state(
+                tg, scenario.train, v, scenario.irregularity, g=o.gravity, table=table,
+                **plan.time_args))
+        elif scenario.soil is not None:
             sims.append(ground_passage.simulate(tg, scenario.train, v, scenario.irregularity,
                                                 tol=o.tolerance, g=o.gravity, grid=plan[v],
                                                 table=table))

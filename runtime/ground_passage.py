@@ -35,7 +35,7 @@ from . import checks, resources, stack
 from .ground import in_threads
 from .ground_table import StiffnessTable
 from .interaction import excitation, times_blocks, vehicle_forces
-from .irregularity import CosineDip, SampledProfile
+from .irregularity import CosineDip, Harmonic, SampledProfile
 from .simulation import (
     Simulation,
     _check_passage_arguments,
@@ -373,6 +373,68 @@ def simulate(tg: TrackOnGround, train: Train, v: float, irregularity,
         snapshots=np.zeros((0, n_layers, 0)),
         snapshot_dead_load=np.zeros((0, n_layers, 0)),
         grid=grid,
+    )
+    warn_contact_loss(sim, v)
+    return sim
+
+
+def steady_state(tg: TrackOnGround, train: Train, v: float, irregularity: Harmonic,
+                 g: float = 9.81, samples_per_period: int = 32,
+                 time: np.ndarray | None = None, margin: float = 10.0,
+                 table: StiffnessTable | None = None) -> Simulation:
+    """Steady state of ``train`` at ``v`` over a harmonic rail profile on the ground (one
+    frequency ``Omega0 = 2 pi v / wavelength``, no window, so exact up to the Green's
+    functions' quadrature): every output ``Re(X exp(i Omega0 t))``, ``X`` from eq. 42 with
+    :func:`moving_receptance` at ``Omega0``.  The time axis covers the train's passage over
+    ``x = 0`` (``-margin / v .. (l_last + margin) / v``) at ``samples_per_period``, unless
+    ``time`` (s) is given.  Fixed points and snapshots are not computed (empty)."""
+    v, _ = _check_passage_arguments("ground_passage.steady_state", tg.track, train, v,
+                                    DEFAULT_TOL)
+    checks.instance("ground_passage.steady_state", "irregularity", irregularity, Harmonic,
+                    "a Harmonic profile; passages over other profiles: simulate()")
+    if table is None:
+        table = stiffness_table(tg)
+    positions = train.wheel_positions
+    n_layers = len(tg.track.layers)
+    xi, pair = separations(positions)
+    Omega0 = irregularity.wavenumber * v
+    Om = np.array([Omega0])
+    G = moving_receptance(tg, v, np.array([0.0, Omega0]), xi, table)
+    blocks = train.wheel_impedance_blocks(Om)
+    system = times_blocks(G[1:, 0][:, pair], blocks)
+    system += np.eye(positions.size)
+    wheel = np.linalg.solve(system, excitation(Om, positions, v, np.array(
+        [irregularity.complex_amplitude]))[..., None])[..., 0]
+    force = vehicle_forces(blocks, wheel)
+    layers = np.einsum("blij,bj->bli", G[1:, :, pair], force)
+    if time is None:
+        dt = 2 * np.pi / Omega0 / samples_per_period
+        t = np.arange(np.floor(-margin / v / dt), np.ceil((positions[-1] + margin) / v / dt)
+                      + 1) * dt
+    else:
+        t = np.asarray(time, dtype=float)
+    rot = np.exp(1j * Omega0 * t)
+
+    def history(amplitude: np.ndarray) -> np.ndarray:
+        a = amplitude[0]
+        return np.real(a[None, ...] * rot.reshape((-1,) + (1,) * a.ndim))
+
+    static = train.static_wheel_loads(g)
+    sim = Simulation(
+        time=t,
+        positions=positions,
+        contact_force=history(force),
+        wheel_displacement=history(wheel),
+        rail_displacement=history(layers[:, 0]),
+        layer_displacement=history(layers),
+        irregularity=irregularity.profile(v * t[:, None] - positions[None, :]),
+        static_load=static,
+        rail_dead_load=G[0, 0].real[pair] @ static,
+        vehicle_dofs=[history(d) for d in train.vehicle_dofs(Om, wheel)],
+        point_displacement=np.zeros((t.size, 0)),
+        point_dead_load=np.zeros((t.size, 0)),
+        snapshots=np.zeros((0, n_layers, 0)),
+        snapshot_dead_load=np.zeros((0, n_layers, 0)),
     )
     warn_contact_loss(sim, v)
     return sim

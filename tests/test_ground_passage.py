@@ -159,6 +159,30 @@ def test_passage_on_a_kelvin_voigt_foundation_is_the_residue_methods(bogie, v):
     np.testing.assert_allclose(a.rail_dead_load, b.rail_dead_load, rtol=1e-7)
 
 
+def test_steady_state_on_a_kelvin_voigt_foundation_is_the_residue_methods(bogie):
+    """The harmonic profile's steady state, the ground replaced by ``rail_euler``'s
+    Kelvin–Voigt foundation, against :func:`simulation.steady_state` (residues): forces,
+    wheels, rail and dead load within 1e-7 (one frequency: the quadrature's own error)."""
+    from fourtrack.runtime.irregularity import Harmonic
+
+    kv = Track.from_catalog("rail_euler", "rail_euler_paper")
+    p = kv.params
+    beam = Track.from_catalog("rail_euler_ground",
+                              {"EI_rail": p["EI_rail"], "rhoA_rail": p["rhoA_rail"]})
+    tg = tog.TrackOnGround(beam, load_soil("soft_half_space"), 1.0)
+
+    def support(k, omega):
+        return 2.0 * (p["k_support"] + 1j * np.asarray(omega) * p["c_support"]) + 0 * k
+
+    wave = Harmonic(wavelength=0.8, amplitude=2e-5)
+    a = ground_passage.steady_state(tg, bogie, 60.0, wave, table=support)
+    b = simulation.steady_state(kv, bogie, 60.0, wave, time=a.time)
+    for name in ("contact_force", "wheel_displacement", "rail_displacement"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert np.abs(x - y).max() < 1e-7 * np.abs(y).max(), name
+    np.testing.assert_allclose(a.rail_dead_load, b.rail_dead_load, rtol=1e-7)
+
+
 class _nothing:
     def __enter__(self):
         return self
@@ -226,7 +250,6 @@ def test_run_on_a_soil(tmp_path, capsys):
 @pytest.mark.parametrize(("irregularity", "output", "named"), [
     (DIP, "[output]\npoints = [0.0]", "fixed points"),
     (DIP, "[output]\nsnapshot_times = [0.1]\nsnapshot_x = [0.0, 10.0, 11]", "snapshots"),
-    ('type = "harmonic"\nwavelength = 1.0\namplitude = 1.0e-4', "", "harmonic"),
     (DIP, "[output]\nground_points = [[0.0, 10.0]]", "ground points"),
 ])
 def test_a_soil_study_refuses_what_it_does_not_compute(tmp_path, irregularity, output, named):
