@@ -294,11 +294,9 @@ class FlexibilityTable:
 
     @classmethod
     def build(cls, profile: Sequence[SoilLayer], width: float, omega: np.ndarray,
-              k_max: float = 0.0, wave_density: float = WAVE_DENSITY) -> FlexibilityTable:
+              k_max: float = 0.0) -> FlexibilityTable:
         """The table at the frequencies ``|omega|`` (rad/s; ascending, distinct) for a
-        contact ``width`` (m), serving track wavenumbers up to ``k_max`` (rad/m);
-        ``wave_density`` (default :data:`WAVE_DENSITY`) sets the nodes among the free
-        waves."""
+        contact ``width`` (m), serving track wavenumbers up to ``k_max`` (rad/m)."""
         b = 0.5 * width
         w = np.abs(np.asarray(omega, float).reshape(-1))
         if w.size > 1 and not np.all(np.diff(w) > 0):
@@ -324,7 +322,7 @@ class FlexibilityTable:
         kap = np.exp(x0 + span * u)                                   # (R, U)
         band = (kap >= lo[:, None]) & (kap <= hi[:, None])
         skirt = (kap > hi[:, None]) & (kap <= near[:, None])
-        density = (BASE_DENSITY + wave_density / xi * (band + NEAR_FIELD * skirt)) * span
+        density = (BASE_DENSITY + WAVE_DENSITY / xi * (band + NEAR_FIELD * skirt)) * span
         S = np.concatenate([np.zeros((w.size, 1)), np.cumsum(
             0.5 * (density[:, 1:] + density[:, :-1]) * np.diff(u), axis=1)], axis=1)
         n = max(int(np.ceil(S[:, -1].max())) + 1, 4) if w.size else 4

@@ -45,7 +45,6 @@ from .simulation import (
 from .track_on_ground import (
     K_HI,
     K_LO,
-    PHASE,
     QUAD_ORDER,
     UNIFORM_UNTIL,
     GroundError,
@@ -93,10 +92,17 @@ def stiffness_table(tg: TrackOnGround) -> StiffnessTable:
 #: Panel nodes evaluated per round of the adaptive quadrature (bounds its temporaries).
 _NODES_PER_ROUND = 2 ** 18
 #: A panel is accepted when its two halves' rule and the whole panel's agree to
-#: ``PANEL_TOL`` of the layer's largest Green's function at that frequency.
-PANEL_TOL = 1e-8
+#: ``PANEL_TOL`` of the layer's largest Green's function at that frequency; the halves' sum
+#: is kept, whose error is far smaller (order 12 in the panel width: the passage on a
+#: Kelvin-Voigt foundation meets the residue method to 3e-9).
+PANEL_TOL = 1e-6
 #: Geometric ratio of the first panels above ``K_MID``; the most halvings of a panel.
 BASE_RATIO, MAX_DEPTH = 1.12, 40
+#: The first panels' largest phase change ``k xi`` (rad) below ``UNIFORM_UNTIL``: a start for
+#: the adaptive rule, which refines wherever the phase needs it.
+PANEL_PHASE = 12.0
+#: Bound (bytes) on the panels' sums held at once (frequencies are taken in groups).
+GROUP_BYTES = 2 ** 28
 
 
 def moving_receptance(tg: TrackOnGround, v: float, Omega, xi, table: StiffnessTable
@@ -114,9 +120,10 @@ def moving_receptance(tg: TrackOnGround, v: float, Omega, xi, table: StiffnessTa
     :data:`PANEL_TOL` of the layer's scale, the halves become panels of the next round (the
     track's free waves are lightly damped peaks at high frequency, the soil's waves broad
     ones).  The first panels are geometric (:func:`base_panels`), with an edge at ``k =
-    Omega / v``, where ``omega`` changes sign and the hysteretic damping's sign with it.
-    Panels are at most ``PHASE / max |xi|`` wide below ``UNIFORM_UNTIL``.  Tails beyond
-    ``K_LO`` and ``K_HI`` as in :mod:`~fourtrack.runtime.track_on_ground`.
+    Omega / v``, where ``omega`` changes sign and the hysteretic damping's sign with it, and
+    at most ``PANEL_PHASE / max |xi|`` wide below ``UNIFORM_UNTIL``.  Tails beyond ``K_LO``
+    and ``K_HI`` as in :mod:`~fourtrack.runtime.track_on_ground`.  The cost grows with the
+    number of distinct wheel distances (a whole train: all pairs).
     """
     Omega = np.atleast_1d(np.asarray(Omega, dtype=float))
     if Omega.ndim != 1 or not np.all(np.isfinite(Omega)):
@@ -141,8 +148,21 @@ def moving_receptance(tg: TrackOnGround, v: float, Omega, xi, table: StiffnessTa
     edges = base_panels()
     if xi_max > 0:
         edges = np.unique(np.concatenate([edges, _edges(K_MID, K_HI, BASE_RATIO,
-                                                        PHASE / xi_max, UNIFORM_UNTIL)]))
+                                                        PANEL_PHASE / xi_max, UNIFORM_UNTIL)]))
     n_p = edges.size - 1
+    # frequencies in groups: the panels' sums are held for a group at a time
+    group = max(1, int(GROUP_BYTES // (2 * n_p * n_layers * xi.size * 16 * 6)))
+    for s in range(0, Omega.size, group):
+        out[s:s + group] += _adaptive(kernel, Omega[s:s + group], v, xi, edges,
+                                      out[s:s + group])
+    return out
+
+
+def _adaptive(kernel, Omega, v, xi, edges, tails) -> np.ndarray:
+    """The panels' part of :func:`moving_receptance` for the frequencies ``Omega`` (``tails``:
+    theirs, for the scale of the acceptance test); (n, layers, n_xi)."""
+    n_p = edges.size - 1
+    out = np.zeros_like(tails)
     rows = np.repeat(np.arange(Omega.size), 2 * n_p)
     side = np.tile(np.repeat([1.0, -1.0], n_p), Omega.size)
     a = np.tile(np.concatenate([edges[:-1], edges[:-1]]), Omega.size)
@@ -164,7 +184,7 @@ def moving_receptance(tg: TrackOnGround, v: float, Omega, xi, table: StiffnessTa
             # each layer's scale per frequency: its largest |G| over the distances
             total = np.zeros_like(out)
             np.add.at(total, rows, halves)
-            scale = np.abs(out + total / (2 * np.pi)).max(axis=-1) * 2 * np.pi   # (n, L)
+            scale = np.abs(tails + total / (2 * np.pi)).max(axis=-1) * 2 * np.pi  # (n, L)
             scale = np.maximum(scale, 1e-300)
         err = (np.abs(halves - whole).max(axis=-1) / scale[rows]).max(axis=-1)
         done = (err <= PANEL_TOL) | (depth == MAX_DEPTH)
@@ -284,21 +304,30 @@ def passage_grid(train: Train, v: float, irregularity, tol: float = DEFAULT_TOL,
 
 def passage_memory(tg: TrackOnGround, train: Train, grid: Grid) -> float:
     """Estimated peak bytes of :func:`simulate` on ``grid``: the ground's stiffness table,
-    the Green's functions on the FFT frequencies, the spectra and histories of a passage."""
+    the Green's functions on their nodes (twice :func:`receptance_nodes`, as refined) and on
+    a block of the contact solve, the quadrature's panels (:data:`GROUP_BYTES`), the spectra
+    and histories of a passage (:func:`~fourtrack.runtime.resources.passage_bytes`)."""
     n_freq = grid.n // 2 + 1
     m, n_layers = train.n_wheels, len(tg.track.layers)
-    n_xi = min(m * m, 2 * m - 1 if m > 1 else 1) if m < 64 else m * m
+    n_xi = separations(train.wheel_positions)[0].size
     n_dofs = sum(len(veh.module.DOFS) for veh in train.vehicles)
-    table = 16.0 * 8e4 * 4
-    greens = 16.0 * n_freq * n_layers * n_xi * 3
-    solve = 16.0 * min(n_freq, _SOLVE_BLOCK) * m * m * 4
-    return (resources.BASELINE + table + greens + solve
+    d = 2 * np.pi / grid.duration
+    n_nodes = min(n_freq, 2 * receptance_nodes(d * np.arange(n_freq)).size)
+    table = 64.0 * 2 ** 20
+    greens = 16.0 * n_layers * n_xi * (5 * n_nodes + _solve_block(m))
+    solve = 16.0 * _solve_block(m) * m * m * 3
+    return (resources.BASELINE + table + greens + solve + GROUP_BYTES
             + resources.passage_bytes(grid.n, grid.n_time, m, n_layers, 0, n_dofs,
                                       len(train.vehicles)))
 
 
-#: Frequencies per block of the contact solve.
-_SOLVE_BLOCK = 4096
+#: Bound (bytes) on the dense contact solve's matrices per block of frequencies.
+SOLVE_BYTES = 2 ** 27
+
+
+def _solve_block(m: int) -> int:
+    """Frequencies per block of the contact solve for ``m`` wheels (at most 4096)."""
+    return int(max(1, min(4096, SOLVE_BYTES // (16 * 3 * m * m))))
 
 
 def simulate(tg: TrackOnGround, train: Train, v: float, irregularity,
@@ -345,8 +374,9 @@ def simulate(tg: TrackOnGround, train: Train, v: float, irregularity,
     wheel = np.empty((n_freq, m), complex)
     force = np.empty((n_freq, m), complex)
     layers = np.empty((n_freq, n_layers, m), complex)
-    for s in range(0, n_freq, _SOLVE_BLOCK):
-        sl = slice(s, s + _SOLVE_BLOCK)
+    block = _solve_block(m)
+    for s in range(0, n_freq, block):
+        sl = slice(s, s + block)
         G = spline(Omega[sl])                                       # (b, layers, n_xi)
         A = G[:, 0][:, pair]                                        # (b, m, m)
         blocks = train.wheel_impedance_blocks(Omega[sl])

@@ -44,9 +44,6 @@ BASE_DENSITY, WAVE_DENSITY = 12.0, 3.0
 FAR_ROWS, LOW_ROWS, HIGH_ROWS = 4.0, 8.0, 32.0
 #: How far (in ``u``) the columns reach beyond the free waves, on each side.
 QUASI_STATIC_MARGIN, LONG_WAVE_MARGIN = 6.0, 6.0
-#: The free waves' node density of the flexibility tables behind the rows (half the
-#: default: each value within ~1e-4, below the interpolation's error).
-FLEXIBILITY_DENSITY = 0.5 * ground.WAVE_DENSITY
 #: The lowest row (rad/s): below it the ground is the first row's (a region the quadrature
 #: meets only at wavenumbers below ``OMEGA_MIN / v``).
 OMEGA_MIN = 1e-4
@@ -151,8 +148,7 @@ class StiffnessTable:
             {"frequencies": f"{w.size} (up to {omega_max:.4g} rad/s)",
              "points": f"{n_points}"},
             "Lower the passage's highest frequency (f_max, tolerance) or the speed.")
-        table = ground.FlexibilityTable.build(profile, 2 * b, w, 2.5 * k_max,
-                                              wave_density=FLEXIBILITY_DENSITY)
+        table = ground.FlexibilityTable.build(profile, 2 * b, w, 2.5 * k_max)
         rows = np.broadcast_to(np.arange(w.size)[:, None], K.shape)[valid]
         values = np.full(K.shape, np.nan, dtype=complex)
         values[valid] = ground.strip_stiffness(profile, table, rows, K[valid], b)
