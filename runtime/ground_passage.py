@@ -7,21 +7,23 @@ the track's response to a harmonic load ``exp(i Omega t)`` riding at ``v`` is th
     G_layer(xi, Omega, v) = 1/(2 pi) int f_layer(k, Omega - v k) exp(i k xi) dk,
 
 ``f = w_layer / p`` (:meth:`~fourtrack.runtime.track_on_ground.TrackOnGround.kernel`,
-``f(-k, omega) = f(k, omega)``), taken over both half lines on one rule for every frequency:
-Gauss–Legendre of order ``QUAD_ORDER`` on geometric panels (ratio 1.5 from ``K_LO`` to
-:data:`K_MID`, ``QUAD_RATIO`` above, up to ``K_HI``; narrower where the wheels' distances
-need the phases resolved), and the tails of :mod:`~fourtrack.runtime.track_on_ground`.  The
-ground's ``K_g`` comes from a :class:`~fourtrack.runtime.ground_table.StiffnessTable` built
-once per passage (``|k| <=`` :data:`GROUND_REACH`, ``|omega| <=`` :data:`OMEGA_TABLE`;
-beyond, the approximations stated there, where the track's own stiffness and inertia leave
-the ground no part in the rail's response).
+``f(-k, omega) = f(k, omega)``), taken over both half lines by an adaptive Gauss–Legendre
+rule vectorised over all frequencies (:func:`moving_receptance`) and the tails of
+:mod:`~fourtrack.runtime.track_on_ground`.  The ground's ``K_g`` comes from a
+:class:`~fourtrack.runtime.ground_table.StiffnessTable` built once per study (``|k| <=``
+:data:`GROUND_REACH`, ``|omega| <=`` :data:`OMEGA_TABLE`; beyond, the approximations stated
+there, where the track's own stiffness and inertia leave the ground no part in the rail's
+response).
 
 The passage's FFT grid (the plain window of :mod:`~fourtrack.runtime.window`: real
 frequencies, because the soil's hysteretic damping has no analytic continuation to the
 exponential window's complex ones) is far finer than the Green's functions vary, so they
-are computed on nodes :data:`NODE_SPACING` apart (closer at low frequency) and interpolated
-by cubics; the vehicles' impedances and the contact solve are taken at every FFT frequency.
-Accuracy: ``tests/test_ground_passage.py``.
+are computed on adaptive nodes among its frequencies and interpolated by a cubic spline
+(:func:`receptance_spline`); the vehicles' impedances and the dense contact solve are taken
+at every FFT frequency.  Accuracy (``tests/test_ground_passage.py``): the whole passage meets
+the residue method to 3e-9 when the ground is replaced by a Kelvin–Voigt foundation; on soil
+profile 3 the Green's functions are within 3e-5 of a quadrature with the exact ``K_g`` (the
+table's error, reduced by the track's stiffness).
 """
 
 from __future__ import annotations
@@ -66,14 +68,11 @@ GROUND_REACH, OMEGA_TABLE = 20.0, 1500.0
 NODE_SPACING, NODE_RATIO = 8.0, 0.1
 
 
-def base_panels(split: float | None = None) -> np.ndarray:
+def base_panels(width: float | None = None) -> np.ndarray:
     """The first panels' edges (rad/m): geometric, ratio 1.5 from ``K_LO`` to :data:`K_MID`
-    and :data:`BASE_RATIO` up to ``K_HI``; ``split`` (if inside) added as an edge."""
-    edges = np.unique(np.concatenate([_edges(K_LO, K_MID, 1.5),
-                                      _edges(K_MID, K_HI, BASE_RATIO)]))
-    if split is not None and edges[0] < split < edges[-1]:
-        edges = np.unique(np.append(edges, split))
-    return edges
+    and :data:`BASE_RATIO` up to ``K_HI``, at most ``width`` wide below ``UNIFORM_UNTIL``."""
+    return np.unique(np.concatenate([_edges(K_LO, K_MID, 1.5),
+                                     _edges(K_MID, K_HI, BASE_RATIO, width, UNIFORM_UNTIL)]))
 
 
 def _gauss(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -130,6 +129,9 @@ def moving_receptance(tg: TrackOnGround, v: float, Omega, xi, table: StiffnessTa
         raise checks.InputValueError("moving_receptance: Omega must be a 1-D array of real "
                                      "frequencies (rad/s)")
     xi = np.atleast_1d(np.asarray(xi, dtype=float))
+    # G(xi, -Omega) = conj G(xi, Omega): the rule below splits at k = Omega / v > 0 only
+    negative = Omega < 0
+    Omega = np.abs(Omega)
     module, params = tg.track.module, tg.track.params
     n_layers = len(tg.track.layers)
 
@@ -145,16 +147,14 @@ def moving_receptance(tg: TrackOnGround, v: float, Omega, xi, table: StiffnessTa
         out += _tails(f, ends, xi, "+" if sign > 0 else "-") / (2 * np.pi)
     # the first panels: the same for every frequency, plus the edge at Omega / v (k > 0)
     xi_max = float(np.max(np.abs(xi)))
-    edges = base_panels()
-    if xi_max > 0:
-        edges = np.unique(np.concatenate([edges, _edges(K_MID, K_HI, BASE_RATIO,
-                                                        PANEL_PHASE / xi_max, UNIFORM_UNTIL)]))
+    edges = base_panels(PANEL_PHASE / xi_max if xi_max > 0 else None)
     n_p = edges.size - 1
     # frequencies in groups: the panels' sums are held for a group at a time
     group = max(1, int(GROUP_BYTES // (2 * n_p * n_layers * xi.size * 16 * 6)))
     for s in range(0, Omega.size, group):
         out[s:s + group] += _adaptive(kernel, Omega[s:s + group], v, xi, edges,
                                       out[s:s + group])
+    out[negative] = np.conj(out[negative])
     return out
 
 
