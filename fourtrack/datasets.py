@@ -116,8 +116,14 @@ def passage_dataset(scenario: Scenario, sims: Sequence[Simulation]) -> xr.Datase
                   f"grid chosen for tolerance {scenario.output.tolerance:g}: displacements "
                   "converge to about that fraction of their peak, contact forces to about "
                   f"{20 * scenario.output.tolerance ** 0.5:.2g} of theirs (like 20 sqrt(tol), "
-                  "measured; Gibbs ringing where the profile's curvature jumps)"),
+                  "measured; Gibbs ringing where the profile's curvature jumps)")
+        + ("" if scenario.soil is None else
+           "; on the soil the track's Green's functions are within about 1e-4 of the point "
+           "receptance of a quadrature with the exact ground stiffness (its table's error)"
+           + ("" if sims[0].grid is None else "; plain window")),
     )
+    if scenario.soil is not None:
+        ds.attrs.update(soil=scenario.soil.name, contact_width_m=scenario.contact_width)
     return ds
 
 

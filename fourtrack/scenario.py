@@ -58,11 +58,14 @@ README's "Conventions".  Every key is listed below; unknown keys are errors::
                                       # point_margin of the irregularity or a point) or
                                       # [t0, t1] in s, t0 before the first wheel reaches it
     ground_points = [[0.0, 10.0]]     # [x, y] (m, y from the track's centre line): the
-                                      # ground's surface there (with [soil])
+                                      # ground's surface there (with [soil] and no
+                                      # irregularity: `fourtrack ground-vibration`)
 
     [soil]                            # the ground under a track whose last support is an
     parameters = "mezher_profile_3"   # impedance: a soil preset or soil file (TOML)
     contact_width = 3.0               # m, the full width of the track's contact with it
+                                      # (`fourtrack run` then computes passages on the
+                                      # soil: plain window, no points or snapshots)
 
 :func:`load_scenario` validates everything (models, parameter sets, train geometry, speeds,
 irregularity, output grids) before any computation and raises :class:`ScenarioError` naming
