@@ -13,11 +13,12 @@ columns are dense (:data:`WAVE_DENSITY` ``/ xi`` per unit ``u``; :data:`BASE_DEN
 elsewhere).  Rows are :data:`HIGH_ROWS` per unit ``log omega`` from a quarter of the layers'
 first resonance (``omega_1 = c_s / max(b, h_top)``) up, fewer below.  Beyond the grid:
 
-* ``|k| > |omega| exp(U_HI)`` (waves much shorter than the shear wave): the quasi-static
+* ``u > u_hi = QUASI_STATIC_MARGIN - log c_s`` (waves much shorter than the slowest shear
+  wave): the quasi-static
   stiffness ``K_g(k, 0+)`` (hysteretic damping acting), a table in ``log k``; the inertia
   left out is ``(omega / (c_s k))^2 < exp(-2 QUASI_STATIC_MARGIN)``;
-* ``|k| < |omega| exp(U_LO)`` (waves much longer than the P wave): ``K_g`` at the first
-  column, which it approaches like ``k^2``;
+* ``u < u_lo = -log(1.25 c_p) - LONG_WAVE_MARGIN`` (waves much longer than the fastest P
+  wave): ``K_g`` at the first column, which it approaches like ``k^2``;
 * ``|omega|`` above the last row (``omega_max``): ``K_g`` grows like ``|omega|`` at a given
   phase velocity (a strip many wavelengths wide radiates like a dashpot), so the last row is
   scaled; only a track's response far above its ground-borne range reads it;
@@ -25,7 +26,7 @@ first resonance (``omega_1 = c_s / max(b, h_top)``) up, fewer below.  Beyond the
 
 Interpolation is cubic (Lagrange, four nodes) in each coordinate.  Accuracy against
 :func:`~fourtrack.runtime.ground.equivalent_stiffness` itself on soil profile 3 with 5 %
-damping: ``tests/test_ground_table.py`` (stated there and in :meth:`StiffnessTable.build`).
+damping: ``tests/test_ground_passage.py`` (stated in :meth:`StiffnessTable.build`).
 """
 
 from __future__ import annotations
@@ -102,9 +103,11 @@ class StiffnessTable:
         ``|omega| <= omega_max`` (rad/s; above, the last row scaled).  Out to ``k_reach``
         (default ``k_max``) the stiffness at ``k_max`` is scaled like the quasi-static one,
         ``K_g(k, omega) ~ K_g(k_max, omega) K_g(k, 0+) / K_g(k_max, 0+)``: for wavenumbers
-        where a track's bending stiffness leaves the ground's no part in its response.
+        where a track's bending stiffness leaves the ground's no part in its response (off by
+        up to 30 % at 40 rad/m and 1000 rad/s on profile 3, where the Mezher rail's
+        sensitivity ``d ln f / d ln K_g`` is 1.4e-5).
 
-        Accuracy (``tests/test_ground_table.py``, profile 3 with 5 % damping, 3 m contact):
+        Accuracy (``tests/test_ground_passage.py``, profile 3 with 5 % damping, 3 m contact):
         within 1e-3 of :func:`~fourtrack.runtime.ground.equivalent_stiffness` below 300
         rad/s and within 5e-3 above, to ``omega_max`` (seen 6e-4 and 3.5e-3; the strip's
         edge waves ripple ``K_g`` at high frequency by a few parts in a thousand, which the
