@@ -272,3 +272,34 @@ def test_ground_vibration_refuses_an_irregularity(tmp_path):
                                        output="[output]\nground_points = [[0.0, 10.0]]"))
     with pytest.raises(tog.GroundError, match="static loads only"):
         ground_vibration.study(load_scenario(path))
+
+
+MEASURE = """
+import json, resource
+from fourtrack.runtime import ground_passage, track_on_ground
+from fourtrack.runtime.irregularity import CosineDip
+from fourtrack.runtime.soil import load_soil
+from fourtrack.runtime.track import Track
+from fourtrack.runtime.train import Train, Vehicle
+tg = track_on_ground.TrackOnGround(
+    Track.from_catalog("ballasted_track_ground", "ballasted_track_ground_mezher"),
+    load_soil("mezher_profile_3"), 3.0)
+train = Train((Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper"),))
+dip = CosineDip(10.0, 2.0, 1e-3)
+estimate = ground_passage.passage_memory(tg, train, ground_passage.passage_grid(train, 70.0, dip))
+ground_passage.simulate(tg, train, 70.0, dip)
+peak = [int(l.split()[1]) * 1024 for l in open("/proc/self/status") if l.startswith("VmHWM")][0]
+print(json.dumps({"estimate": estimate, "peak": peak}))
+"""
+
+
+def test_memory_estimate_of_a_passage_on_the_ground():
+    """The memory plan's estimate against the measured peak resident memory of the passage
+    in a fresh process: within a factor of two."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", MEASURE], capture_output=True, text=True,
+                         check=True, timeout=300)
+    got = json.loads(out.stdout)
+    assert 0.5 < got["estimate"] / got["peak"] < 2.0, got
