@@ -112,6 +112,11 @@ def shapes(sc: Scenario, names: Sequence[str], where: str) -> dict[str, tuple]:
                              f"({sc.track.module.NAME} has one)")
         if m.needs == "receptance" and not sc.output.receptance_hz:
             raise ValueError(f"{where}: {n} needs [output] receptance in the base scenario")
+        if sc.soil is not None and n in ("max_slab_displacement", "critical_speed"):
+            raise ValueError(f"{where}: {n} is not computed on a soil (its dead load and "
+                             "critical speeds come from the track's poles, which a track on "
+                             "the ground has not); `fourtrack critical-speed` gives the "
+                             "critical speed on a soil")
         dims: tuple[str, ...] = () if m.needs == "track" else ("speed",) * (speeds > 1)
         size = {"speed": speeds, "wheel": sc.train.n_wheels}
         dims = dims + m.dims

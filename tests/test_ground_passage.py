@@ -303,3 +303,16 @@ def test_memory_estimate_of_a_passage_on_the_ground():
                          check=True, timeout=300)
     got = json.loads(out.stdout)
     assert 0.5 < got["estimate"] / got["peak"] < 2.0, got
+
+
+def test_sweep_metrics_that_need_poles_are_refused_on_a_soil(tmp_path):
+    from fourtrack import metrics
+    from fourtrack.scenario import load_scenario
+
+    path = tmp_path / "s.toml"
+    path.write_text(DIP_ON_SOIL.format(irregularity=DIP, output=""))
+    sc = load_scenario(path)
+    assert set(metrics.shapes(sc, ["peak_contact_force"], "sweep")) == {"peak_contact_force"}
+    for name in ("max_slab_displacement", "critical_speed"):
+        with pytest.raises(ValueError, match=f"{name} is not computed on a soil"):
+            metrics.shapes(sc, [name], "sweep")
