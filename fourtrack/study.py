@@ -107,14 +107,6 @@ def _plan_on_ground(scenario: Scenario) -> StudyPlan:
     from fourtrack.runtime import ground_passage
 
     o, irr, train = scenario.output, scenario.irregularity, scenario.train
-    if isinstance(irr, Harmonic):
-        # the steady state: one time axis over the passage of the train over x = 0
-        last = train.wheel_positions[-1]
-        dt = min(irr.wavelength / v for v in scenario.speeds) / 32
-        lo = min(-o.point_margin / v for v in scenario.speeds)
-        hi = max((last + o.point_margin) / v for v in scenario.speeds)
-        time = np.arange(np.floor(lo / dt), np.ceil(hi / dt) + 1) * dt
-        return StudyPlan((lo, hi), {}, {"time": time})
     lo, hi = output_window(scenario)
     grids = [ground_passage.passage_grid(train, v, irr, o.tolerance, o.f_max, None, lo)
              for v in scenario.speeds]
@@ -146,8 +138,8 @@ def plan_passages(scenario: Scenario) -> StudyPlan:
     :class:`~fourtrack.runtime.resources.ResourceError` over the memory budget.
     """
     _check_soil_study(scenario)
-    if scenario.soil is not None:
-        return _plan_on_ground(scenario)
+    if scenario.soil is not None and not isinstance(scenario.irregularity, Harmonic):
+        return _plan_on_ground(scenario)    # a harmonic steady state's axis is the same
     o, irr, train = scenario.output, scenario.irregularity, scenario.train
     if isinstance(irr, Harmonic):
         pts = np.array(o.points) if o.points else np.zeros(1)

@@ -398,11 +398,8 @@ def simulate(tg: TrackOnGround, train: Train, v: float, irregularity,
         static_load=static,
         rail_dead_load=rail_static,
         vehicle_dofs=[grid.to_time(d) for d in train.vehicle_dofs(Omega, wheel)],
-        point_displacement=np.zeros((t.size, 0)),
-        point_dead_load=np.zeros((t.size, 0)),
-        snapshots=np.zeros((0, n_layers, 0)),
-        snapshot_dead_load=np.zeros((0, n_layers, 0)),
         grid=grid,
+        **_no_fields(t.size, n_layers),
     )
     warn_contact_loss(sim, v)
     return sim
@@ -461,10 +458,15 @@ def steady_state(tg: TrackOnGround, train: Train, v: float, irregularity: Harmon
         static_load=static,
         rail_dead_load=G[0, 0].real[pair] @ static,
         vehicle_dofs=[history(d) for d in train.vehicle_dofs(Om, wheel)],
-        point_displacement=np.zeros((t.size, 0)),
-        point_dead_load=np.zeros((t.size, 0)),
-        snapshots=np.zeros((0, n_layers, 0)),
-        snapshot_dead_load=np.zeros((0, n_layers, 0)),
+        **_no_fields(t.size, n_layers),
     )
     warn_contact_loss(sim, v)
     return sim
+
+
+def _no_fields(n_t: int, n_layers: int) -> dict:
+    """A :class:`~fourtrack.runtime.simulation.Simulation`'s fixed points and snapshots,
+    empty (not computed on the ground) but shaped as its Dataset expects."""
+    return dict(point_displacement=np.zeros((n_t, 0)), point_dead_load=np.zeros((n_t, 0)),
+                snapshots=np.zeros((0, n_layers, 0)),
+                snapshot_dead_load=np.zeros((0, n_layers, 0)))
