@@ -116,14 +116,8 @@ def _plan_on_ground(scenario: Scenario) -> StudyPlan:
     plan = {}
     for v in scenario.speeds:
         grid = ground_passage.passage_grid(train, v, irr, o.tolerance, f_top, period, lo)
-        resources.check(
-            f"{scenario.source}: the passage at v = {v:g} m/s on the ground",
-            ground_passage.passage_memory(tg, train, grid),
-            {"FFT grid": f"{grid.n:.4g} samples, {grid.duration:.4g} s at dt = "
-                         f"{grid.dt:.3g} s (plain window: the passage and the vehicles' "
-                         "decay)",
-             "wheels": str(train.n_wheels)},
-            "Loosen the tolerance, lower f_max, or run fewer vehicles.")
+        ground_passage.check_passage(
+            tg, train, grid, f"{scenario.source}: the passage at v = {v:g} m/s on the ground")
         plan[v] = grid
     return StudyPlan((lo, hi), plan, {"t_start": lo, "duration": period, "f_max": f_top})
 

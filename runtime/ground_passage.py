@@ -321,6 +321,17 @@ def passage_memory(tg: TrackOnGround, train: Train, grid: Grid) -> float:
                                       len(train.vehicles)))
 
 
+def check_passage(tg: TrackOnGround, train: Train, grid: Grid, what: str) -> None:
+    """Refuse (:class:`~fourtrack.runtime.resources.ResourceError`) a passage on the ground
+    whose :func:`passage_memory` is over the budget, before anything is allocated."""
+    resources.check(
+        what, passage_memory(tg, train, grid),
+        {"FFT grid": f"{grid.n:.4g} samples, {grid.duration:.4g} s at dt = {grid.dt:.3g} s "
+                     "(plain window: the passage and the vehicles' decay)",
+         "wheels": str(train.n_wheels)},
+        "Loosen the tolerance, lower f_max, shorten the window or run fewer vehicles.")
+
+
 #: Bound (bytes) on the dense contact solve's matrices per block of frequencies.
 SOLVE_BYTES = 2 ** 27
 
@@ -355,11 +366,7 @@ def simulate(tg: TrackOnGround, train: Train, v: float, irregularity,
     # t = 0 (the leading wheel at x = 0) on a sample, as in every passage
     grid = replace(grid, t0=np.floor(grid.t0 / grid.dt + 1e-9) * grid.dt)
     n_freq = grid.n // 2 + 1
-    resources.check(
-        f"the passage at v = {v:g} m/s on the ground", passage_memory(tg, train, grid),
-        {"FFT grid": f"{grid.n:.4g} samples, {grid.duration:.4g} s at dt = {grid.dt:.3g} s",
-         "wheels": str(train.n_wheels)},
-        "Loosen the tolerance, shorten the window or run fewer vehicles.")
+    check_passage(tg, train, grid, f"the passage at v = {v:g} m/s on the ground")
     if table is None:
         table = stiffness_table(tg)
     Omega = grid.Omega
