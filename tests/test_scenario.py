@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -256,3 +257,14 @@ def test_a_planned_study_chooses_no_grid_again(tmp_path, monkeypatch):
     # the output window once
     results.run(sc)
     assert len(calls) == 4 and len(windows) == 1
+
+
+@pytest.mark.parametrize("path", sorted(
+    (Path(__file__).parent.parent / "examples").glob("*.toml")), ids=lambda p: p.name)
+def test_every_example_file_is_valid(path):
+    """Each shipped example passes the reader that its command uses (scenario or sweep),
+    which validates everything before any computation."""
+    from fourtrack.sweep_file import load_sweep
+
+    data = tomllib.loads(path.read_text())
+    (load_sweep if "base" in data else load_scenario)(path)
