@@ -69,16 +69,25 @@ def _tails(f: np.ndarray, k: np.ndarray, xi: np.ndarray, phase: str = "cos") -> 
 
 
 def _e4(x: np.ndarray) -> np.ndarray:
-    """``int_1^inf t^-4 exp(i x t) dt = E_4(-i x)`` (real ``x``), by the recurrence
-    ``E_n(z) = (exp(-z) - z E_{n-1}(z)) / (n - 1)`` from ``E_1`` (1/3 at ``x = 0``)."""
+    """``int_1^inf t^-4 exp(i x t) dt = E_4(-i x)`` (real ``x``): for ``|x| <= 40`` by the
+    recurrence ``E_n(z) = (exp(-z) - z E_{n-1}(z)) / (n - 1)`` from ``E_1`` (1/3 at ``x =
+    0``), which loses about ``log10 |x|`` digits a step; beyond, integration by parts,
+    ``-exp(i x) / (i x) sum_n (4)_n / (i x)^n`` to 12 terms (relative error < 2e-8)."""
     from scipy.special import exp1
 
     x = np.asarray(x, dtype=float)
-    z = -1j * np.where(x == 0, 1.0, x)
+    near = np.abs(x) <= 40.0
+    z = -1j * np.where(near & (x != 0), x, 1.0)
     e = exp1(z)
     for n in (2, 3, 4):
         e = (np.exp(-z) - z * e) / (n - 1)
-    return np.where(x == 0, 1.0 / 3.0, e)
+    ix = 1j * np.where(near, 1.0, x)
+    term, total = np.ones_like(ix), np.ones_like(ix)
+    for n in range(12):
+        term = term * (4 + n) / ix
+        total = total + term
+    far = -np.exp(ix) / ix * total
+    return np.where(x == 0, 1.0 / 3.0, np.where(near, e, far))
 
 
 class GroundError(checks.InputValueError):
