@@ -674,6 +674,16 @@ def bench_ground(quick: bool) -> None:
         note=f"profile 3, 2 m 1 mm dip, tol 1e-4: {sim.grid.n // 2 + 1} FFT frequencies, "
              f"{nodes} Green's function nodes, peak force "
              f"{np.abs(sim.contact_force).max() / 1e3:.1f} kN (table included)")
+    table = ground_passage.stiffness_table(tg)
+    for cars in (1, 4):
+        train = Train(tuple(Vehicle.from_catalog("car_10dof", "car_10dof_paper_table3", 25.0 * i)
+                            for i in range(cars)))
+        times, sim = timed(lambda train=train: ground_passage.simulate(
+            tg, train, 70.0, dip, table=table), 1, warm=False)
+        n_xi = ground_passage.separations(train.wheel_positions)[0].size
+        row(f"fourtrack-ground-passage-{cars}-car{'s' if cars > 1 else ''}-dip-70", times,
+            sim.grid.n // 2 + 1,
+            note=f"{4 * cars} wheels, {n_xi} wheel distances (the table built once, outside)")
     scen = load_scenario(Path(__file__).parent.parent / "examples" / "soft_soil_dip.toml")
     times, _ = timed(lambda: results.run(scen, plan=results.plan_passages(scen)), 1,
                      warm=False)
@@ -681,7 +691,6 @@ def bench_ground(quick: bool) -> None:
         note="examples/soft_soil_dip.toml as `fourtrack run` computes it (40, 70 m/s)")
     # the baseline: the Green's functions at one frequency with the ground's stiffness
     # computed afresh at every wavenumber (Gauss-Legendre 8 on 360 geometric panels)
-    table = ground_passage.stiffness_table(tg)
     xi = ground_passage.separations(bogie.wheel_positions)[0]
 
     def direct(Om=300.0, v=70.0):
