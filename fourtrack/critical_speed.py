@@ -120,7 +120,7 @@ def study_json(s: CriticalSpeedStudy) -> dict:
 def study_figure(s: CriticalSpeedStudy, path: Path, title: str = "") -> Path:
     """Left: the amplification curve with its peaks; right: the dispersion view (phase
     velocity against frequency), the curves' lowest meeting point marked."""
-    from .plots import plt
+    from .plots import plt, save
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
     a.semilogx(s.scanned_speeds, s.amplification, ".-", ms=3, label="scanned")
@@ -144,7 +144,4 @@ def study_figure(s: CriticalSpeedStudy, path: Path, title: str = "") -> Path:
     b.legend(fontsize=8)
     for ax in (a, b):
         ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path, tight=True)

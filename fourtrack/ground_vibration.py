@@ -110,7 +110,7 @@ def study_json(scenario: Scenario, results: list[GroundVibration]) -> dict:
 
 def study_figure(r: GroundVibration, path: Path, title: str = "") -> Path:
     """Displacement and velocity histories at every point, and their velocity levels."""
-    from .plots import plt
+    from .plots import plt, save
 
     fig, (a, b, c) = plt.subplots(3, 1, figsize=(8, 9))
     h = r.histories
@@ -125,7 +125,4 @@ def study_figure(r: GroundVibration, path: Path, title: str = "") -> Path:
     for ax in (a, b, c):
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path, tight=True)

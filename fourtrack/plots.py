@@ -18,6 +18,15 @@ import xarray as xr  # noqa: E402
 MAX_WHEEL_PANELS = 4
 
 
+def save(fig, path: Path, tight: bool = False) -> Path:
+    """Write ``fig`` to ``path`` (PNG, 120 dpi; ``tight``: tight layout first) and close it."""
+    if tight:
+        fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
 def receptance_figure(ds: xr.Dataset, path: Path, title: str = "") -> Path:
     """Magnitude in dB re 1 m/N and phase (degrees) against log frequency, one line per speed."""
     f = ds.frequency.values
@@ -34,9 +43,7 @@ def receptance_figure(ds: xr.Dataset, path: Path, title: str = "") -> Path:
         ax.grid(True, which="both", alpha=0.3)
     ax_m.legend(fontsize=8)
     ax_m.set_title(title or f"moving-contact rail receptance, {ds.attrs.get('track_model', '')}")
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def _active_window(t: np.ndarray, force: np.ndarray, pad: float = 0.15) -> np.ndarray:
@@ -101,9 +108,7 @@ def passage_figure(ds: xr.Dataset, speed: float, path: Path, title: str = "") ->
     for ax in axes:
         ax.grid(True, alpha=0.3)
     axes[0].set_title(title or f"passage at v = {speed:g} m/s")
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def snapshot_figure(ds: xr.Dataset, speed: float, path: Path, title: str = "") -> Path:
@@ -129,9 +134,7 @@ def snapshot_figure(ds: xr.Dataset, speed: float, path: Path, title: str = "") -
         ax.legend(fontsize=7, ncol=2)
     axes[-1, 0].set_xlabel("position x (m)")
     axes[0, 0].set_title(title or f"deflection along the track, v = {speed:g} m/s")
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def pad_damping_figure(ds: xr.Dataset, path: Path) -> Path:
@@ -150,9 +153,7 @@ def pad_damping_figure(ds: xr.Dataset, path: Path) -> Path:
         ax.grid(True, which="both", alpha=0.3)
     axes[0].set_ylabel("|receptance| (m/N)")
     axes[0].legend(fontsize=8)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def stationary_figure(ds: xr.Dataset, path: Path) -> Path:
@@ -174,9 +175,7 @@ def stationary_figure(ds: xr.Dataset, path: Path) -> Path:
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
     axes[0].set_title(f"stationary response to the {ds.attrs.get('spectrum', '')} spectrum")
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def _worst_wheel(var: xr.DataArray) -> xr.DataArray:

@@ -82,7 +82,7 @@ def dispersion_figure(d: Dispersion, path: Path, speed: float | None = None,
                       title: str = "") -> Path:
     """Every branch's real wavenumber against frequency (colour: its decay), and the line
     ``omega = v k`` of a load moving at ``speed``: a tangency is a critical speed."""
-    from .plots import plt
+    from .plots import plt, save
 
     f = d.Omega / (2 * np.pi)
     fig, ax = plt.subplots(figsize=(7, 4.6))
@@ -98,14 +98,11 @@ def dispersion_figure(d: Dispersion, path: Path, speed: float | None = None,
     fig.colorbar(sc, ax=ax, label="decay (dB/m)")
     ax.set(xlabel="Re k (rad/m)", ylabel="frequency (Hz)", title=title, ylim=(0, f.max()))
     ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path, tight=True)
 
 
 def fit_figure(fit: FitResult, path: Path, title: str = "") -> Path:
-    from .plots import plt
+    from .plots import plt, save
 
     fig, (a, b) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
     f = fit.frequency_hz
@@ -118,10 +115,7 @@ def fit_figure(fit: FitResult, path: Path, title: str = "") -> Path:
     b.set(xlabel="frequency (Hz)", ylabel="phase (deg)")
     for ax in (a, b):
         ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path, tight=True)
 
 
 def fit_decay_figure(fit: FitResult, path: Path, title: str = "") -> Path:
@@ -136,12 +130,9 @@ def fit_decay_figure(fit: FitResult, path: Path, title: str = "") -> Path:
 
 def _decay_axes(fig, ax, path: Path, title: str) -> Path:
     """Labels, grid and legend of a decay-rate figure; written to ``path``."""
-    from .plots import plt
+    from .plots import save
 
     ax.set(xlabel="one-third-octave band (Hz)", ylabel="decay rate (dB/m)", title=title)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path, tight=True)
