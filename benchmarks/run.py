@@ -656,11 +656,33 @@ def bench_ground(quick: bool) -> None:
     times, res = timed(lambda: ground_vibration.study(scen), 1, warm=False)
     row("fourtrack-ground-vibration-3-distances-quasi-static", times, None,
         note=f"bogie at 70 m/s, {res[0].histories.t.size} samples at 0, 10, 20 m: static loads "
-             "only (the ground vibration of a dip's dynamic forces is not built)")
+             "only (examples/soft_soil_passage.toml)")
+    # the issue's target: a bogie's passage over a dip, the ground at 3 distances, end to
+    # end as `fourtrack ground-vibration` computes it (table, passage, dynamic forces'
+    # vibration, static loads' vibration, levels)
+    scen = load_scenario(Path(__file__).parent.parent / "examples" / "ground_vibration_dip.toml")
+    times, res = timed(lambda: ground_vibration.study(scen), 1, warm=False)
+    row("fourtrack-ground-vibration-bogie-dip-70-3-distances", times, None,
+        note=f"10, 20, 50 m; peak velocity {np.abs(res[0].histories.velocity).max() * 1e3:.3g} "
+             "mm/s (examples/ground_vibration_dip.toml; target <= 60 s)")
+    # its baseline: the dynamic part by the lateral integral (ground.surface_response) at
+    # every aligned (k, omega) point it needs, timed on 2000 of them
+    from fourtrack.runtime import ground_dynamic, ground_passage
+
+    ys = np.array([p[1] for p in scen.output.ground_points])
+    grid = ground_passage.passage_grid(scen.train, 70.0, scen.irregularity)
+    tg_s = tog.TrackOnGround(scen.track, scen.soil, scen.contact_width)
+    plan = ground_dynamic._plan(tg_s, 70.0, grid, ys, ground_dynamic.F_TOP, tog.K_HI)
+    needed = int(np.sum(plan.J + 1))            # u(k) = u(-k): the half line
+    kk, ww = np.linspace(0.01, 5.0, 2000), np.linspace(1.0, 700.0, 2000)
+    times, _ = timed(lambda: ground.surface_response(soil.layers, kk, ww, 3.0, ys), 1,
+                     warm=False)
+    row("baseline-ground-vibration-lateral-integral-per-point", times, 2000, scale=1 / 2000,
+        note=f"time per (k, omega) point, 3 distances (x {needed:,} points for the row above)")
+    ROWS[-1]["needed"] = needed
     # a passage over a dip on the ground, end to end: the stiffness table, the Green's
     # functions on their adaptive nodes, the contact solve on every FFT frequency
     from fourtrack import results
-    from fourtrack.runtime import ground_passage
     from fourtrack.runtime.irregularity import CosineDip
     from fourtrack.runtime.train import Train, Vehicle
 
@@ -746,6 +768,11 @@ def ratios(rows: list[dict]) -> str:
                        f"{by[name]['median_s'] / by[ours]['median_s']:,.1f}x")
     if pairs_g:
         out.append(pairs_g)
+    if "baseline-ground-vibration-lateral-integral-per-point" in by and \
+            "fourtrack-ground-vibration-bogie-dip-70-3-distances" in by:
+        b = by["baseline-ground-vibration-lateral-integral-per-point"]
+        out.append(f"  baseline lateral integral x {b['needed']:,} points / fourtrack-ground-"
+                   f"vibration-bogie-dip-70-3-distances = {b['median_s'] * b['needed'] / by['fourtrack-ground-vibration-bogie-dip-70-3-distances']['median_s']:,.1f}x")
     if "baseline-ground-green-direct-Kg-per-frequency" in by and \
             "fourtrack-ground-passage-bogie-dip-70" in by:
         b = by["baseline-ground-green-direct-Kg-per-frequency"]

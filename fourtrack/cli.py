@@ -396,7 +396,7 @@ def _ground_vibration(args: argparse.Namespace) -> int:
         print(results.dumps(doc))
         return 0
     print(f"{'v (m/s)':>8} {'x (m)':>7} {'y (m)':>7} {'peak w (mm)':>12} {'peak v (mm/s)':>14} "
-          f"{'KB_Fmax (mm/s)':>15}  quasi-static: the static wheel loads only")
+          f"{'KB_Fmax (mm/s)':>15}  {doc['excitation']}")
     for r in found:
         for j, (x, y) in enumerate(r.histories.points):
             print(f"{r.speed:8g} {x:7g} {y:7g} {np.abs(r.histories.displacement[j]).max() * 1e3:12.4g}"
@@ -617,8 +617,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "wave of the soil, or of the undamped track)")
     cs.set_defaults(func=_critical_speed)
 
-    gv = sub.add_parser("ground-vibration", help="the ground beside the track as a train's "
-                        "static loads pass (a scenario with [soil])")
+    gv = sub.add_parser("ground-vibration", help="the ground beside the track as a train "
+                        "passes: its static loads, and with an [irregularity] its dynamic "
+                        "forces (a scenario with [soil])")
     gv.add_argument("scenario", help="scenario file (TOML) with [soil] and ground_points")
     gv.add_argument("--format", choices=("table", "json"), default="table")
     gv.add_argument("--out", help="folder for JSON and PNG")

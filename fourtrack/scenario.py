@@ -58,8 +58,9 @@ README's "Conventions".  Every key is listed below; unknown keys are errors::
                                       # point_margin of the irregularity or a point) or
                                       # [t0, t1] in s, t0 before the first wheel reaches it
     ground_points = [[0.0, 10.0]]     # [x, y] (m, y from the track's centre line): the
-                                      # ground's surface there (with [soil] and no
-                                      # irregularity: `fourtrack ground-vibration`)
+                                      # ground's surface there, with [soil]: `fourtrack
+                                      # ground-vibration` (with an irregularity, |y| at
+                                      # least 1 m beyond the contact strip)
 
     [soil]                            # the ground under a track whose last support is an
     parameters = "mezher_profile_3"   # impedance: a soil preset or soil file (TOML)

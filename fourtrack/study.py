@@ -82,7 +82,8 @@ def _check_soil_study(scenario: Scenario) -> None:
         ("a stationary random response ([spectrum])", scenario.spectrum is not None),
         ("the receptance (output.receptance)", o.receptance_hz),
         ("ground points (output.ground_points; `fourtrack ground-vibration` computes the "
-         "ground's quasi-static vibration)", o.ground_points and scenario.passage)) if asked]
+         "ground's vibration, the passage's included)", o.ground_points and scenario.passage))
+        if asked]
     if missing:
         raise GroundError(
             f"{scenario.source}: on a soil a study computes passages over a rail "

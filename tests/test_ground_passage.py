@@ -262,15 +262,43 @@ def test_a_soil_study_refuses_what_it_does_not_compute(tmp_path, irregularity, o
         plan_passages(load_scenario(path))
 
 
-def test_ground_vibration_refuses_an_irregularity(tmp_path):
-    """The quasi-static ground vibration does not silently drop a scenario's dip."""
+def test_ground_vibration_of_a_dip_passage(tmp_path, capsys):
+    """``fourtrack ground-vibration`` with a dip: the dynamic forces' part is reported and
+    included; the ground 8 m out is still (to 2e-3 of its peak) until the leading wheel
+    reaches the dip and the fastest wave has crossed; the contact force exceeds the static
+    load.  Refused: points on the strip, a harmonic profile, wheel irregularities."""
     from fourtrack import ground_vibration
+    from fourtrack.cli import main
     from fourtrack.scenario import load_scenario
 
     path = tmp_path / "s.toml"
     path.write_text(DIP_ON_SOIL.format(irregularity=DIP,
-                                       output="[output]\nground_points = [[0.0, 10.0]]"))
-    with pytest.raises(tog.GroundError, match="static loads only"):
+                                       output="[output]\nground_points = [[11.0, 8.0]]"))
+    assert main(["ground-vibration", str(path), "--format", "json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["excitation"].startswith("static wheel loads and the dynamic contact forces")
+    r = doc["results"][0]
+    t, dyn = np.array(r["time_s"]), np.array(r["dynamic_displacement_m"][0])
+    c_p = max(layer.pressure_wave_speed for layer in load_soil("mezher_profile_3").layers)
+    quiet = t < 10.0 / 40.0 + np.hypot(1.0, 8.0 - 1.5) / c_p - 0.02
+    assert np.abs(dyn[quiet]).max() <= 2e-3 * np.abs(dyn).max()
+    assert np.abs(dyn).max() > 0
+    static = Train((Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper"),)
+                   ).static_wheel_loads()
+    assert np.all(np.array(r["max_contact_force_n"]) > static)
+    for output, named in (("[output]\nground_points = [[11.0, 2.0]]", "beyond the contact"),):
+        path.write_text(DIP_ON_SOIL.format(irregularity=DIP, output=output))
+        with pytest.raises(tog.GroundError, match=named):
+            ground_vibration.study(load_scenario(path))
+    harmonic = 'type = "harmonic"\nwavelength = 2.0\namplitude = 1e-4'
+    path.write_text(DIP_ON_SOIL.format(irregularity=harmonic,
+                                       output="[output]\nground_points = [[0.0, 8.0]]"))
+    with pytest.raises(tog.GroundError, match="never ends"):
+        ground_vibration.study(load_scenario(path))
+    flat = ("[output]\nground_points = [[0.0, 8.0]]\n[[wheel_irregularities]]\nwheel = 1\n"
+            'type = "flat"\nlength = 0.05\nradius = 0.46\n')
+    path.write_text(DIP_ON_SOIL.format(irregularity=DIP, output=flat))
+    with pytest.raises(tog.GroundError, match="wheel irregularities"):
         ground_vibration.study(load_scenario(path))
 
 
