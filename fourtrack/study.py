@@ -76,7 +76,8 @@ def _check_soil_study(scenario: Scenario) -> None:
 
     o = scenario.output
     missing = [what for what, asked in (
-        ("fixed points (output.points)", o.points),
+        ("fixed points (output.points) of a harmonic steady state",
+         o.points and isinstance(scenario.irregularity, Harmonic)),
         ("snapshots (output.snapshot_times)", o.snapshot_times),
         ("wheel irregularities", scenario.wheel_irregularities),
         ("a stationary random response ([spectrum])", scenario.spectrum is not None),
@@ -118,7 +119,8 @@ def _plan_on_ground(scenario: Scenario) -> StudyPlan:
     for v in scenario.speeds:
         grid = ground_passage.passage_grid(train, v, irr, o.tolerance, f_top, period, lo)
         ground_passage.check_passage(
-            tg, train, grid, f"{scenario.source}: the passage at v = {v:g} m/s on the ground")
+            tg, train, grid, f"{scenario.source}: the passage at v = {v:g} m/s on the ground",
+            len(o.points))
         plan[v] = grid
     return StudyPlan((lo, hi), plan, {"t_start": lo, "duration": period, "f_max": f_top})
 
@@ -240,7 +242,7 @@ def _passage(scenario: Scenario, step: Step | None,
         elif scenario.soil is not None:
             sims.append(ground_passage.simulate(tg, scenario.train, v, scenario.irregularity,
                                                 tol=o.tolerance, g=o.gravity, grid=plan[v],
-                                                table=table))
+                                                table=table, points=o.points))
         elif isinstance(scenario.irregularity, Harmonic):
             sims.append(steady_state(
                 scenario.track, scenario.train, v, scenario.irregularity, points=o.points,

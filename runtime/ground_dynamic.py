@@ -82,7 +82,7 @@ def _plan(tg: TrackOnGround, v: float, grid: Grid, y: np.ndarray | None, f_top: 
     d_omega = 2 * np.pi / grid.duration
     dk = d_omega / v
     X = v * grid.duration
-    m = np.arange(1, int(np.floor(2 * np.pi * f_top / d_omega)) + 1)
+    m = np.arange(1, min(int(np.floor(2 * np.pi * f_top / d_omega)), grid.n // 2) + 1)
     omega = m * d_omega
     c_slow = min(layer.shear_wave_speed for layer in soil)
     c_fast = max(layer.pressure_wave_speed for layer in soil)
@@ -139,11 +139,13 @@ def _line(k: np.ndarray, dk: float, coef: np.ndarray, N: int, x0: float) -> np.n
     return np.fft.ifft(c, axis=1) * N
 
 
-def _groups(plan: _Plan, budget: float):
-    """Row groups with one FFT length, each holding at most ``budget`` bytes of spectra."""
+def _groups(plan: _Plan, budget: float, wheels: int):
+    """Row groups with one FFT length, each holding at most ``budget`` bytes of spectra (the
+    wheels' forces at every wavenumber among them)."""
     for N in np.unique(plan.N):
         rows = np.nonzero(plan.N == N)[0]
-        per = 16.0 * 8 * (2 * int(plan.J[rows].max()) + 1 + N)
+        n_k = 2 * int(plan.J[rows].max()) + 1
+        per = 16.0 * (8 * (n_k + N) + 3 * n_k * wheels)
         step = max(1, int(budget // per))
         for s in range(0, rows.size, step):
             yield rows[s:s + step]
@@ -207,9 +209,18 @@ def force_histories(tg: TrackOnGround, v: float, positions, force_spectrum: np.n
                     grid: Grid, points, t, table: StiffnessTable, f_top: float = F_TOP
                     ) -> GroundHistories:
     """:func:`point_spectra` brought back to the times ``t`` (s): displacement and velocity
-    at every point, the spectra tapered from ``F_FLAT / F_TOP f_top`` to ``f_top``."""
+    at every point, the spectra tapered from ``F_FLAT / F_TOP f_top`` to ``f_top``.  The
+    histories are periodic in the passage's window ``[t0, t0 + T)``; outside it they are
+    zero (before it no force acts; after it the passage and the ground have decayed, as the
+    window is chosen for)."""
     spectra = point_spectra(tg, v, positions, force_spectrum, grid, points, table, f_top)
-    return histories(spectra, t, f_top)
+    t = np.atleast_1d(np.asarray(t, float))
+    inside = (t >= grid.t0) & (t < grid.t0 + grid.duration)
+    part = histories(spectra, t[inside], f_top)
+    disp = np.zeros((spectra.points.shape[0], t.size))
+    vel = np.zeros_like(disp)
+    disp[:, inside], vel[:, inside] = part.displacement, part.velocity
+    return GroundHistories(t, spectra.points, disp, vel)
 
 
 def _check_memory(plan: _Plan, n_points: int) -> None:
@@ -238,7 +249,7 @@ def _point_spectra(tg, v, positions, P, plan: _Plan, pts, table) -> np.ndarray:
     X = v * 2 * np.pi / (plan.omega[0] / plan.m[0])
     distances, which = np.unique(np.abs(pts[:, 1]), return_inverse=True)
     U = np.zeros((pts.shape[0], plan.omega.size), complex)
-    for rows in _groups(plan, GROUP_BYTES):
+    for rows in _groups(plan, GROUP_BYTES, P.shape[1]):
         k, coef = _press(tg, v, positions, P, plan, rows, table, None)
         X_dk = 2 * np.pi / X
         N = int(plan.N[rows[0]])
@@ -257,6 +268,10 @@ def _point_spectra(tg, v, positions, P, plan: _Plan, pts, table) -> np.ndarray:
     return U
 
 
+#: Bound (bytes) on the phases ``exp(i omega t)`` held at once.
+HISTORY_BYTES = 2 ** 26
+
+
 def histories(spectra: PointSpectra, t, f_top: float = F_TOP) -> GroundHistories:
     """``u(t) = dOmega / (2 pi) (U(0) + 2 Re sum_m U_m exp(i omega_m t))`` at the times ``t``
     (s), ``U(0) = U(dOmega)``, tapered (``cos^2``) from ``F_FLAT / F_TOP f_top`` to ``f_top``
@@ -267,7 +282,7 @@ def histories(spectra: PointSpectra, t, f_top: float = F_TOP) -> GroundHistories
     taper = _taper(omega / (2 * np.pi), f_top)
     disp = np.zeros((pts.shape[0], t.size))
     vel = np.zeros_like(disp)
-    step = 4096
+    step = max(1, min(4096, int(HISTORY_BYTES // (16 * max(t.size, 1)))))
     for s in range(0, omega.size, step):
         w = omega[s:s + step]
         e = np.exp(1j * np.outer(w, t))                              # (m, t)
@@ -278,22 +293,49 @@ def histories(spectra: PointSpectra, t, f_top: float = F_TOP) -> GroundHistories
     return GroundHistories(t, pts, disp * d_omega / (2 * np.pi), vel * d_omega / (2 * np.pi))
 
 
-def rail_histories(tg: TrackOnGround, v: float, positions, force_spectrum: np.ndarray,
-                   grid: Grid, x, t, table: StiffnessTable, layer: int = 0,
-                   f_top: float = F_TOP, k_cap: float = K_HI) -> np.ndarray:
-    """A track layer's deflection (m; (n_x, n_t)) at fixed points ``x`` (m) under the same
-    dynamic forces, by the same aligned sums with the layer's kernel instead of the
-    ground's (frequencies to ``f_top`` Hz, wavenumbers to ``k_cap`` rad/m): the check of
-    :func:`force_histories`' assembly against the passage's own moving-frame values."""
+#: Fixed points on the track: frequencies to POINT_F_TOP Hz (tapered from 5/6 of it) and
+#: wavenumbers to POINT_K_CAP rad/m: the rail within 2e-3 of its peak of the passage's
+#: own under the wheels (``tests/test_ground_passage.py``; a bogie over a 2 m dip on profile
+#: 3: seen 4.5e-4 at 70 m/s, 1.8e-3 with 10 rad/m, 1.7e-3 with 10 rad/m and 400 Hz).
+POINT_F_TOP, POINT_K_CAP = 250.0, 20.0
+
+
+def layer_spectra(tg: TrackOnGround, v: float, positions, force_spectrum: np.ndarray,
+                  grid: Grid, x, table: StiffnessTable, layer: int = 0,
+                  f_top: float = POINT_F_TOP, k_cap: float = POINT_K_CAP) -> PointSpectra:
+    """A track layer's deflection at fixed points ``x`` (m) under the dynamic forces, as
+    spectra (m s): the same aligned sums as :func:`point_spectra` with the layer's kernel
+    instead of the ground's press (frequencies to ``f_top`` Hz, wavenumbers to ``k_cap``
+    rad/m)."""
     x = np.atleast_1d(np.asarray(x, float))
     P = np.asarray(force_spectrum)
     plan = _plan(tg, v, grid, None, f_top, k_cap)
     U = np.zeros((x.size, plan.omega.size), complex)
-    for rows in _groups(plan, GROUP_BYTES):
+    for rows in _groups(plan, GROUP_BYTES, P.shape[1]):
         k, coef = _press(tg, v, np.asarray(positions, float), P, plan, rows, table, layer)
         U[:, rows] = (coef @ np.exp(1j * np.outer(k, x))).T
-    h = histories(PointSpectra(plan.omega, np.stack([x, 0 * x], 1), U), t, f_top)
-    return h.displacement
+    return PointSpectra(plan.omega, np.stack([x, 0 * x], 1), U)
+
+
+def rail_histories(tg: TrackOnGround, v: float, positions, force_spectrum: np.ndarray,
+                   grid: Grid, x, t, table: StiffnessTable, layer: int = 0,
+                   f_top: float = POINT_F_TOP, k_cap: float = POINT_K_CAP) -> np.ndarray:
+    """:func:`layer_spectra` at the times ``t`` (s): (n_x, n_t) m."""
+    spectra = layer_spectra(tg, v, positions, force_spectrum, grid, x, table, layer, f_top,
+                            k_cap)
+    return histories(spectra, t, f_top).displacement
+
+
+def fixed_point_history(tg: TrackOnGround, v: float, positions, force_spectrum: np.ndarray,
+                        grid: Grid, x, table: StiffnessTable, layer: int = 0) -> np.ndarray:
+    """:func:`layer_spectra` on the passage's own time axis, ``grid.time``: (n_t, n_x) m, by
+    one inverse FFT (the spectra are on the grid's frequencies)."""
+    spectra = layer_spectra(tg, v, positions, force_spectrum, grid, x, table, layer)
+    F = np.zeros((grid.n // 2 + 1, spectra.points.shape[0]), complex)
+    m = np.rint(spectra.omega / spectra.omega[0]).astype(np.int64)
+    F[m] = (spectra.displacement * _taper(spectra.omega / (2 * np.pi), POINT_F_TOP)).T
+    F[0] = spectra.displacement[:, 0].real
+    return grid.to_time(F)
 
 
 def force_spectrum(sim) -> np.ndarray:

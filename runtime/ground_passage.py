@@ -33,8 +33,9 @@ from dataclasses import replace
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from . import checks, resources, stack
+from . import checks, ground_dynamic, resources, stack
 from .ground import in_threads
+from .ground_dynamic import fixed_point_history
 from .ground_table import StiffnessTable
 from .interaction import excitation, times_blocks, vehicle_forces
 from .irregularity import CosineDip, Harmonic, SampledProfile
@@ -54,6 +55,7 @@ from .track_on_ground import (
     _edges,
     _ends,
     _tails,
+    dead_load_histories,
 )
 from .train import Train
 from .window import DEFAULT_TOL, Grid, WindowError, choose_grid
@@ -302,7 +304,7 @@ def passage_grid(train: Train, v: float, irregularity, tol: float = DEFAULT_TOL,
         raise
 
 
-def passage_memory(tg: TrackOnGround, train: Train, grid: Grid) -> float:
+def passage_memory(tg: TrackOnGround, train: Train, grid: Grid, n_points: int = 0) -> float:
     """Estimated peak bytes of :func:`simulate` on ``grid``: the ground's stiffness table,
     the Green's functions on their nodes (twice :func:`receptance_nodes`, as refined) and on
     a block of the contact solve, the quadrature's panels (:data:`GROUP_BYTES`), the spectra
@@ -316,16 +318,19 @@ def passage_memory(tg: TrackOnGround, train: Train, grid: Grid) -> float:
     table = 64.0 * 2 ** 20
     greens = 16.0 * n_layers * n_xi * (5 * n_nodes + _solve_block(m))
     solve = 16.0 * _solve_block(m) * m * m * 3
-    return (resources.BASELINE + table + greens + solve + GROUP_BYTES
+    points = (6 * ground_dynamic.GROUP_BYTES + 16.0 * n_points * (3 * n_freq + grid.n)
+              if n_points else 0.0)
+    return (resources.BASELINE + table + greens + solve + GROUP_BYTES + points
             + resources.passage_bytes(grid.n, grid.n_time, m, n_layers, 0, n_dofs,
-                                      len(train.vehicles)))
+                                      len(train.vehicles), n_points))
 
 
-def check_passage(tg: TrackOnGround, train: Train, grid: Grid, what: str) -> None:
+def check_passage(tg: TrackOnGround, train: Train, grid: Grid, what: str,
+                  n_points: int = 0) -> None:
     """Refuse (:class:`~fourtrack.runtime.resources.ResourceError`) a passage on the ground
     whose :func:`passage_memory` is over the budget, before anything is allocated."""
     resources.check(
-        what, passage_memory(tg, train, grid),
+        what, passage_memory(tg, train, grid, n_points),
         {"FFT grid": f"{grid.n:.4g} samples, {grid.duration:.4g} s at dt = {grid.dt:.3g} s "
                      "(plain window: the passage and the vehicles' decay)",
          "wheels": str(train.n_wheels)},
@@ -343,7 +348,7 @@ def _solve_block(m: int) -> int:
 
 def simulate(tg: TrackOnGround, train: Train, v: float, irregularity,
              tol: float = DEFAULT_TOL, g: float = 9.81, grid: Grid | None = None,
-             table: StiffnessTable | None = None) -> Simulation:
+             table: StiffnessTable | None = None, points=()) -> Simulation:
     """Passage of ``train`` at ``v`` (m/s) over ``irregularity`` on the track on the ground:
     the contact forces, the wheels, every layer under the contacts, the vehicles' DOFs.
 
@@ -351,8 +356,13 @@ def simulate(tg: TrackOnGround, train: Train, v: float, irregularity,
     contact solve is eq. 42 with the matrix ``A_ij = G_rail(l_j - l_i, Omega, v)`` of
     :func:`moving_receptance` (interpolated between its nodes, :func:`receptance_nodes`),
     dense (the train's vehicles all couple through the ground).  The dead load under the
-    wheels is the same Green's functions at ``Omega = 0``.  Fixed points and snapshots are not
-    computed on the ground (the result's are empty).  Accuracy: module docstring.
+    wheels is the same Green's functions at ``Omega = 0``.  At fixed ``points`` (x, m) the
+    rail's dynamic deflection comes from the contact forces' spectra by
+    :func:`~fourtrack.runtime.ground_dynamic.fixed_point_history` (frequencies to 250 Hz,
+    wavenumbers to 20 rad/m: within 2e-3 of the rail's peak) and its dead load from the
+    moving constant loads (:func:`~fourtrack.runtime.track_on_ground.dead_load_histories`,
+    the loads within 60 m); snapshots are not computed on the ground (empty).  Accuracy:
+    module docstring.
     """
     v, tol = _check_passage_arguments("ground_passage.simulate", tg.track, train, v, tol)
     checks.instance("ground_passage.simulate", "irregularity", irregularity,
@@ -366,7 +376,8 @@ def simulate(tg: TrackOnGround, train: Train, v: float, irregularity,
     # t = 0 (the leading wheel at x = 0) on a sample, as in every passage
     grid = replace(grid, t0=np.floor(grid.t0 / grid.dt + 1e-9) * grid.dt)
     n_freq = grid.n // 2 + 1
-    check_passage(tg, train, grid, f"the passage at v = {v:g} m/s on the ground")
+    check_passage(tg, train, grid, f"the passage at v = {v:g} m/s on the ground",
+                  int(np.size(points)))
     if table is None:
         table = stiffness_table(tg)
     Omega = grid.Omega
@@ -394,6 +405,14 @@ def simulate(tg: TrackOnGround, train: Train, v: float, irregularity,
         force[sl] = vehicle_forces(blocks, wheel[sl])
         layers[sl] = np.einsum("blij,bj->bli", G[:, :, pair], force[sl])
     t = grid.time
+    points = np.atleast_1d(np.asarray(points, dtype=float))
+    fields = _no_fields(t.size, n_layers)
+    if points.size:
+        fields.update(
+            points=points,
+            point_displacement=fixed_point_history(tg, v, positions, force, grid, points,
+                                                   table),
+            point_dead_load=dead_load_histories(tg, v, static, positions, points, t))
     sim = Simulation(
         time=t,
         positions=positions,
@@ -406,7 +425,7 @@ def simulate(tg: TrackOnGround, train: Train, v: float, irregularity,
         rail_dead_load=rail_static,
         vehicle_dofs=[grid.to_time(d) for d in train.vehicle_dofs(Omega, wheel)],
         grid=grid,
-        **_no_fields(t.size, n_layers),
+        **fields,
     )
     warn_contact_loss(sim, v)
     return sim

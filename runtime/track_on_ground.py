@@ -382,29 +382,57 @@ def ground_histories(tg: TrackOnGround, v: float, loads, positions, points, t,
     vel = np.zeros_like(disp)
     if grid is None:
         grid = vibration_grid(tg, v, v, max(reach(y0) for y0 in points[:, 1]))
-    vv = np.array([float(v)])
     # the track's press on the ground and the surface at every distance, once for all points
     distances, column = np.unique(np.abs(points[:, 1]), return_inverse=True)
     every = _surface_values(tg, distances, grid)
     for j, (x0, y0) in enumerate(points):       # a few points; each one sum over the wheels
-        xi = (x0 - v * t[None, :] + positions[:, None]).ravel()
-        L = reach(y0)
-        near = np.abs(xi) < L
         def values(k, omega, c=column[j]):
             return every(k, omega)[:, c:c + 1]
 
-        u, du = np.zeros(xi.size), np.zeros(xi.size)
-        # tapered over the last fifth of the reach (cos^2), the slope with the taper's own
-        a = np.clip((np.abs(xi[near]) - 0.8 * L) / (0.2 * L), 0.0, 1.0)
-        taper = np.cos(0.5 * np.pi * a) ** 2
-        dtaper = np.where((a > 0) & (a < 1), -0.5 * np.pi * np.sin(np.pi * a) / (0.2 * L),
-                          0.0) * np.sign(xi[near])
-        un = _moving_sum(vv, xi[near], grid, values)[0, 0]
-        u[near] = un * taper
-        du[near] = _moving_sum(vv, xi[near], grid, values, True)[0, 0] * taper + un * dtaper
-        disp[j] = loads @ u.reshape(positions.size, -1)
-        vel[j] = -v * (loads @ du.reshape(positions.size, -1))
+        disp[j], vel[j] = _pass_by(v, grid, values, loads, positions, x0, t, reach(y0))
     return GroundHistories(t, points, disp, vel)
+
+
+def _pass_by(v: float, grid: SpeedGrid, values, loads: np.ndarray, positions: np.ndarray,
+             x0: float, t: np.ndarray, L: float) -> tuple[np.ndarray, np.ndarray]:
+    """The field ``values`` (per unit load, of ``xi``) at the fixed ``x0`` while the loads
+    pass, and its time derivative ``-v d/dxi``: every wheel's field within ``L`` m
+    (``xi = x0 - v t + l_i``), tapered (``cos^2``) over the last fifth, the slope with the
+    taper's own."""
+    xi = (x0 - v * t[None, :] + positions[:, None]).ravel()
+    near = np.abs(xi) < L
+    vv = np.array([float(v)])
+    u, du = np.zeros(xi.size), np.zeros(xi.size)
+    a = np.clip((np.abs(xi[near]) - 0.8 * L) / (0.2 * L), 0.0, 1.0)
+    taper = np.cos(0.5 * np.pi * a) ** 2
+    dtaper = np.where((a > 0) & (a < 1), -0.5 * np.pi * np.sin(np.pi * a) / (0.2 * L),
+                      0.0) * np.sign(xi[near])
+    un = _moving_sum(vv, xi[near], grid, values)[0, 0]
+    u[near] = un * taper
+    du[near] = _moving_sum(vv, xi[near], grid, values, True)[0, 0] * taper + un * dtaper
+    return (loads @ u.reshape(positions.size, -1),
+            -v * (loads @ du.reshape(positions.size, -1)))
+
+
+def dead_load_histories(tg: TrackOnGround, v: float, loads, positions, x, t, layer: int = 0,
+                        grid: SpeedGrid | None = None) -> np.ndarray:
+    """The track's ``layer`` (m, (n_t, n_x)) at fixed ``x`` (m) at times ``t`` (s) while
+    static ``loads`` (N, on one rail) at ``positions`` (m behind the first) run at ``v``
+    m/s: every wheel's moving constant-load deflection within :func:`reach` (60 m) of the
+    point, tapered over its last fifth (the approximation stated there)."""
+    x, t = _xi(x), _xi(t)
+    loads, positions = np.asarray(loads, float), np.asarray(positions, float)
+    L = reach(0.0)
+    if grid is None:
+        grid = vibration_grid(tg, v, v, L)
+
+    def values(k, omega):
+        return tg.kernel(k, omega, layer, grid.table)[:, None]
+
+    out = np.empty((t.size, x.size))
+    for j, x0 in enumerate(x):
+        out[:, j] = _pass_by(v, grid, values, loads, positions, x0, t, L)[0]
+    return out
 
 
 def reach(y: float) -> float:

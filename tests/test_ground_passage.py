@@ -229,11 +229,17 @@ def test_run_on_a_soil(tmp_path, capsys):
     """``fourtrack run`` on a soil: the passage's JSON; nothing moves before the leading
     wheel reaches the dip (causality, which the plain window does not impose); the wheel
     follows the dip (contact residual below 1e-4 of its depth); the static loads are the
-    weight of the car body share, bogie frame and wheelsets on the two wheels."""
+    weight of the car body share, bogie frame and wheelsets on the two wheels.  At a fixed
+    point, at the instant each wheel passes it, the rail's dynamic deflection is the rail's
+    under that wheel (the fixed frame's aligned sums against the moving frame's quadrature:
+    2e-3 of its peak) and its dead load is the wheel's (the moving constant loads' rule
+    against the Green's functions at ``Omega = 0``: 1e-4)."""
+    from scipy.interpolate import CubicSpline
+
     from fourtrack.cli import main
 
     path = tmp_path / "s.toml"
-    path.write_text(DIP_ON_SOIL.format(irregularity=DIP, output=""))
+    path.write_text(DIP_ON_SOIL.format(irregularity=DIP, output="[output]\npoints = [11.0]"))
     assert main(["run", str(path), "--format", "json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     t = np.array(doc["time_s"])
@@ -245,10 +251,20 @@ def test_run_on_a_soil(tmp_path, capsys):
     p = Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper").params
     weight = (p["m_c"] + p["m_b"] + 2 * p["m_w"]) * 9.81     # a quarter car on a bogie
     assert sum(w["static_load_N"] for w in doc["wheels"]) == pytest.approx(weight, rel=1e-9)
+    point = doc["points"][0]
+    at_point = CubicSpline(t, point["rail_displacement_m"])
+    dead = CubicSpline(t, point["rail_dead_load_m"])
+    peak = max(np.abs(w["rail_displacement_m"]).max() for w in doc["wheels"])
+    for w in doc["wheels"]:
+        passing = (11.0 + w["position_m"]) / 40.0
+        under = CubicSpline(t, w["rail_displacement_m"])(passing)
+        assert abs(at_point(passing) - under) <= 2e-3 * peak
+        assert dead(passing) == pytest.approx(w["rail_dead_load_m"], rel=1e-4)
 
 
 @pytest.mark.parametrize(("irregularity", "output", "named"), [
-    (DIP, "[output]\npoints = [0.0]", "fixed points"),
+    ('type = "harmonic"\nwavelength = 2.0\namplitude = 1e-4', "[output]\npoints = [0.0]",
+     "fixed points"),
     (DIP, "[output]\nsnapshot_times = [0.1]\nsnapshot_x = [0.0, 10.0, 11]", "snapshots"),
     (DIP, "[output]\nground_points = [[0.0, 10.0]]", "ground points"),
 ])
