@@ -1,7 +1,7 @@
 """Regenerate ``generated/`` from the catalog, or check that it is up to date.
 
 The whole folder is output: package ``__init__`` files, one module per catalog track and
-vehicle, the registry and the manifest.  ``check`` renders everything into a temporary folder
+vehicle, the soil layer's waves (``soil/psv_layer.py``), the registry and the manifest.  ``check`` renders everything into a temporary folder
 and compares it with the installed ``fourtrack.generated`` file by file.
 """
 
@@ -73,9 +73,16 @@ def render_all() -> dict[str, str]:
             "package_init", title=f"Generated {kind} modules", package=f"generated.{folder}",
             names=names,
         )
+    from .soil import soil_source
+
+    files["soil/psv_layer.py"] = soil_source()
+    files["soil/__init__.py"] = codegen.render(
+        "package_init", title="Generated soil modules", package="generated.soil",
+        names=["psv_layer"],
+    )
     files["__init__.py"] = codegen.render(
-        "package_init", title="Generated numpy modules (tracks and vehicles)",
-        package="generated", names=["registry", "tracks", "vehicles"],
+        "package_init", title="Generated numpy modules (tracks, vehicles, the soil's layers)",
+        package="generated", names=["registry", "soil", "tracks", "vehicles"],
     )
     files["registry.py"] = codegen.render(
         "registry", tracks=entries["track"], vehicles=entries["vehicle"]

@@ -3,4 +3,5 @@
 # package: generated (declaration hash -)
 # Regenerate with `fourtrack generate`; CI runs `fourtrack generate --check`.
 # ----------------------------------------------------------------------------
-"""Generated numpy modules (tracks and vehicles): registry, tracks, vehicles."""
+"""Generated numpy modules (tracks, vehicles, the soil's layers): registry, soil, tracks,
+vehicles."""

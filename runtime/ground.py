@@ -15,9 +15,10 @@ displacement ``u = grad phi + curl(psi e_y)`` are ``phi = A exp(-nu_p z) + B exp
 ``psi = C exp(-nu_s z) + D exp(nu_s z)`` with ``nu^2 = kappa^2 - omega^2 / c^2``
 (``Re nu > 0``); ``u_x = i kappa phi - psi'``, ``u_z = phi' + i kappa psi``,
 ``tau_xz = mu (2 i kappa phi' - psi'' - kappa^2 psi)``, ``sigma_zz = lambda (phi'' -
-kappa^2 phi) + 2 mu (phi'' + i kappa psi')`` (``tests/test_ground.py`` derives these with
-sympy from Navier's equations).  With ``U(z) = Dz a``, ``T(z) = Tz a`` for the amplitudes
-``a``, the forces applied on the faces are ``-T(0)`` (top, outward normal ``-z``) and
+kappa^2 phi) + 2 mu (phi'' + i kappa psi')``: derived with sympy from Navier's equations and
+Hooke's law in ``derive/soil.py`` and emitted as ``generated/soil/psv_layer.py`` (which
+``tests/test_ground.py`` checks against a derivation of its own).  With ``U(z) = Dz a``,
+``T(z) = Tz a`` for the amplitudes ``a``, the forces applied on the faces are ``-T(0)`` (top, outward normal ``-z``) and
 ``T(h)`` (bottom): ``K_layer = [-T(0); T(h)] [U(0); U(h)]^-1``; the half-space keeps the
 decaying waves only, ``K_half = -T(0) U(0)^-1``.  The layers' matrices are summed at their
 shared interfaces and the system solved for a unit vertical load at the surface.
@@ -34,6 +35,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+from fourtrack.generated.soil import psv_layer
 
 from . import checks, resources
 
@@ -112,13 +115,11 @@ def _fields(layer: SoilLayer, kappa: np.ndarray, omega: np.ndarray, z: float, de
     layer's top; the growing waves are written ``exp(nu (z - h))`` so that nothing
     overflows in a thick layer."""
     lam, mu = _moduli(layer, np.sign(omega) if sign is None else sign)
-    rho = layer.density
-    nup = np.sqrt(kappa ** 2 - rho * omega ** 2 / (lam + 2 * mu))
-    nus = np.sqrt(kappa ** 2 - rho * omega ** 2 / mu)
+    nup2, nus2 = psv_layer.vertical_wavenumbers_squared(kappa, omega, lam, mu, layer.density)
     # the root with a positive real part: exp(-nu z) decays downward
+    nup, nus = np.sqrt(nup2), np.sqrt(nus2)
     nup = np.where(nup.real < 0, -nup, nup)
     nus = np.where(nus.real < 0, -nus, nus)
-    ik = 1j * kappa
     cols_u, cols_t = [], []
     waves = [(-1.0, "p", 0.0), (-1.0, "s", 0.0)]
     if not decaying_only:
@@ -126,16 +127,8 @@ def _fields(layer: SoilLayer, kappa: np.ndarray, omega: np.ndarray, z: float, de
     for sign, kind, shift in waves:
         nu = nup if kind == "p" else nus
         e = np.exp(sign * nu * (z - shift))
-        d1 = sign * nu          # d/dz of the exponential, over the exponential
-        d2 = nu ** 2
-        if kind == "p":         # phi = e: u_x = ik e, u_z = e'
-            ux, uz = ik * e, d1 * e
-            tau = mu * 2 * ik * d1 * e
-            sig = lam * (d2 - kappa ** 2) * e + 2 * mu * d2 * e
-        else:                   # psi = e: u_x = -e', u_z = ik e
-            ux, uz = -d1 * e, ik * e
-            tau = mu * (-d2 - kappa ** 2) * e
-            sig = 2 * mu * ik * d1 * e
+        wave = psv_layer.p_wave if kind == "p" else psv_layer.s_wave
+        ux, uz, tau, sig = (c * e for c in wave(kappa, nu, sign, lam, mu))
         cols_u.append(np.stack([ux, uz], axis=-1))
         cols_t.append(np.stack([tau, sig], axis=-1))
     return np.stack(cols_u, axis=-1), np.stack(cols_t, axis=-1)
@@ -180,7 +173,15 @@ def surface_flexibility(profile: Sequence[SoilLayer], kappa, omega) -> np.ndarra
     K[..., 2 * n:, 2 * n:] += half_space_stiffness(profile[-1], kappa, omega, sign)
     load = np.zeros(kappa.shape + (2 * n + 2,), complex)
     load[..., 1] = 1.0
-    return np.linalg.solve(K, load[..., None])[..., 1, 0]
+    try:
+        return np.linalg.solve(K, load[..., None])[..., 1, 0]
+    except np.linalg.LinAlgError:
+        # an undamped soil's free wave hit exactly: the stiffness is singular there (LU
+        # finds a zero pivot) and the flexibility infinite; solve the others
+        singular = np.linalg.det(K) == 0
+        K[singular] = np.eye(2 * n + 2)
+        H = np.linalg.solve(K, load[..., None])[..., 1, 0]
+        return np.where(singular, np.inf + 0j, H)
 
 
 def equivalent_stiffness_quad(profile: Sequence[SoilLayer], k, omega, width: float,

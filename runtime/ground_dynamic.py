@@ -66,6 +66,8 @@ MIN_CLEARANCE = 1.0
 
 @dataclass(frozen=True)
 class _Plan:
+    dk: float                # rad/m, dOmega / v: the wavenumbers' step
+    X: float                 # m, v T: the line's period
     omega: np.ndarray        # (M,) rad/s, > 0, multiples of dOmega
     m: np.ndarray            # (M,) their FFT indices
     J: np.ndarray            # (M,) wavenumbers kept: |j| <= J
@@ -95,7 +97,7 @@ def _plan(tg: TrackOnGround, v: float, grid: Grid, y: np.ndarray | None, f_top: 
     J = np.floor(K / dk).astype(np.int64)
     N = 2 ** np.ceil(np.log2(2 * J + 2)).astype(np.int64)
     R = np.minimum(float(np.max(np.abs(y))) + ATTENUATION * c_fast / (xi * omega), 0.45 * X)
-    return _Plan(omega, m, J, N, R)
+    return _Plan(dk, X, omega, m, J, N, R)
 
 
 def _taper(f: np.ndarray, f_top: float) -> np.ndarray:
@@ -105,16 +107,16 @@ def _taper(f: np.ndarray, f_top: float) -> np.ndarray:
 
 
 def _press(tg: TrackOnGround, v: float, positions: np.ndarray, P: np.ndarray, plan: _Plan,
-           rows: np.ndarray, table: StiffnessTable, layer: int | None) -> np.ndarray:
+           rows: np.ndarray, table: StiffnessTable, layer: int | None
+           ) -> tuple[np.ndarray, np.ndarray]:
     """The line's wavenumbers ``k_j`` and coefficients at the frequencies
     ``plan.omega[rows]``: ``dk / (2 pi)`` times the spectrum of the press on the strip (N/m,
     ``layer=None``) or of a layer's deflection (m); shape (rows, 2J + 1)."""
     J = int(plan.J[rows].max())
     j = np.arange(-J, J + 1)
     m = plan.m[rows]
-    dk = plan.omega[0] / plan.m[0] / v
-    k = j * dk
-    w = plan.omega[rows][:, None] + 0 * k[None, :]
+    k = j * plan.dk
+    w = np.broadcast_to(plan.omega[rows][:, None], (rows.size, k.size))
     kk = np.broadcast_to(np.abs(k)[None, :], w.shape)
     Kf = 0.5 * table(kk, w)
     d1, ratios, _ = stack.condensed(tg.track.module, kk, w, tg.track.params, Kf)
@@ -126,7 +128,7 @@ def _press(tg: TrackOnGround, v: float, positions: np.ndarray, P: np.ndarray, pl
     Pi = np.where((np.abs(idx) >= P.shape[0])[..., None], 0.0, Pi)
     Q = np.einsum("rjw,jw->rj", Pi, np.exp(1j * np.outer(k, positions)))
     keep = np.abs(j)[None, :] <= plan.J[rows][:, None]
-    return k, np.where(keep, kernel * Q, 0.0) * (dk / (2 * np.pi))
+    return k, np.where(keep, kernel * Q, 0.0) * (plan.dk / (2 * np.pi))
 
 
 def _line(k: np.ndarray, dk: float, coef: np.ndarray, N: int, x0: float) -> np.ndarray:
@@ -246,14 +248,12 @@ def _point_spectra(tg, v, positions, P, plan: _Plan, pts, table) -> np.ndarray:
     c_slow = min(layer.shear_wave_speed for layer in soil)
     plane = FlexibilityPlane.build(soil, plan.omega[0], plan.omega[-1])
     green = point_green(plane, plan.omega, top.thickness, top.shear_wave_speed)
-    X = v * 2 * np.pi / (plan.omega[0] / plan.m[0])
     distances, which = np.unique(np.abs(pts[:, 1]), return_inverse=True)
     U = np.zeros((pts.shape[0], plan.omega.size), complex)
     for rows in _groups(plan, GROUP_BYTES, P.shape[1]):
         k, coef = _press(tg, v, positions, P, plan, rows, table, None)
-        X_dk = 2 * np.pi / X
         N = int(plan.N[rows[0]])
-        dx = X / N
+        dx = plan.X / N
         n_r = int(np.floor(float(plan.R[rows].max()) / dx))
         s = dx * np.arange(n_r + 1)
         within = s[None, :] <= plan.R[rows][:, None]
@@ -262,7 +262,7 @@ def _point_spectra(tg, v, positions, P, plan: _Plan, pts, table) -> np.ndarray:
         G = [strip_green(green, rows, np.broadcast_to(s, (rows.size, s.size)), y, b, nodes)
              * weight for y in distances]
         for p, xp in enumerate(pts[:, 0]):
-            q = _line(k, X_dk, coef, N, xp)
+            q = _line(k, plan.dk, coef, N, xp)
             both = q[:, :n_r + 1] + q[:, (-np.arange(n_r + 1)) % N]
             U[p, rows] = np.sum(both * G[which[p]], axis=1)
     return U
