@@ -121,10 +121,10 @@ def passage_dataset(scenario: Scenario, sims: Sequence[Simulation]) -> xr.Datase
            "; on the soil the track's Green's functions are within about 1e-4 of the point "
            "receptance of a quadrature with the exact ground stiffness (its table's error)"
            + ("" if sims[0].grid is None else "; plain window")
-           + ("" if not len(scenario.output.points) else
-              "; fixed points: the rail's dynamic deflection from frequencies to 250 Hz and "
-              "wavenumbers to 20 rad/m (within about 2e-3 of its peak), its dead load from "
-              "the wheels within 60 m")),
+           + ("" if not (len(scenario.output.points) or len(scenario.output.snapshot_times))
+              else "; fixed points and snapshots: the dynamic deflections from frequencies to "
+              "250 Hz and wavenumbers to 20 rad/m (within about 2e-3 of their peaks), the "
+              "dead load from the wheels within 60 m")),
     )
     if scenario.soil is not None:
         ds.attrs.update(soil=scenario.soil.name, contact_width_m=scenario.contact_width)

@@ -66,7 +66,7 @@ README's "Conventions".  Every key is listed below; unknown keys are errors::
     parameters = "mezher_profile_3"   # impedance: a soil preset or soil file (TOML)
     contact_width = 3.0               # m, the full width of the track's contact with it
                                       # (`fourtrack run` then computes passages on the
-                                      # soil: plain window, no snapshots)
+                                      # soil: plain window)
 
 :func:`load_scenario` validates everything (models, parameter sets, train geometry, speeds,
 irregularity, output grids) before any computation and raises :class:`ScenarioError` naming

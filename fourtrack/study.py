@@ -78,7 +78,8 @@ def _check_soil_study(scenario: Scenario) -> None:
     missing = [what for what, asked in (
         ("fixed points (output.points) of a harmonic steady state",
          o.points and isinstance(scenario.irregularity, Harmonic)),
-        ("snapshots (output.snapshot_times)", o.snapshot_times),
+        ("snapshots (output.snapshot_times) of a harmonic steady state",
+         o.snapshot_times and isinstance(scenario.irregularity, Harmonic)),
         ("wheel irregularities", scenario.wheel_irregularities),
         ("a stationary random response ([spectrum])", scenario.spectrum is not None),
         ("the receptance (output.receptance)", o.receptance_hz),
@@ -120,7 +121,7 @@ def _plan_on_ground(scenario: Scenario) -> StudyPlan:
         grid = ground_passage.passage_grid(train, v, irr, o.tolerance, f_top, period, lo)
         ground_passage.check_passage(
             tg, train, grid, f"{scenario.source}: the passage at v = {v:g} m/s on the ground",
-            len(o.points))
+            len(o.points), len(o.snapshot_times) * len(o.snapshot_x))
         plan[v] = grid
     return StudyPlan((lo, hi), plan, {"t_start": lo, "duration": period, "f_max": f_top})
 
@@ -242,7 +243,9 @@ def _passage(scenario: Scenario, step: Step | None,
         elif scenario.soil is not None:
             sims.append(ground_passage.simulate(tg, scenario.train, v, scenario.irregularity,
                                                 tol=o.tolerance, g=o.gravity, grid=plan[v],
-                                                table=table, points=o.points))
+                                                table=table, points=o.points,
+                                                snapshot_times=o.snapshot_times,
+                                                snapshot_x=o.snapshot_x))
         elif isinstance(scenario.irregularity, Harmonic):
             sims.append(steady_state(
                 scenario.track, scenario.train, v, scenario.irregularity, points=o.points,

@@ -107,11 +107,12 @@ def _taper(f: np.ndarray, f_top: float) -> np.ndarray:
 
 
 def _press(tg: TrackOnGround, v: float, positions: np.ndarray, P: np.ndarray, plan: _Plan,
-           rows: np.ndarray, table: StiffnessTable, layer: int | None
+           rows: np.ndarray, table: StiffnessTable, layer: int | None | tuple
            ) -> tuple[np.ndarray, np.ndarray]:
     """The line's wavenumbers ``k_j`` and coefficients at the frequencies
     ``plan.omega[rows]``: ``dk / (2 pi)`` times the spectrum of the press on the strip (N/m,
-    ``layer=None``) or of a layer's deflection (m); shape (rows, 2J + 1)."""
+    ``layer=None``) or of a layer's deflection (m); shape (rows, 2J + 1), or (layers, rows,
+    2J + 1) for a tuple of layers."""
     J = int(plan.J[rows].max())
     j = np.arange(-J, J + 1)
     m = plan.m[rows]
@@ -120,7 +121,9 @@ def _press(tg: TrackOnGround, v: float, positions: np.ndarray, P: np.ndarray, pl
     kk = np.broadcast_to(np.abs(k)[None, :], w.shape)
     Kf = 0.5 * table(kk, w)
     d1, ratios, _ = stack.condensed(tg.track.module, kk, w, tg.track.params, Kf)
-    kernel = (2 * Kf * ratios[-1] if layer is None else ratios[layer]) / d1
+    chosen = layer if isinstance(layer, tuple) else (layer,)
+    kernel = np.stack([(2 * Kf * ratios[-1] if c is None else ratios[c]) / d1
+                       for c in chosen])
     # P_i(omega_m + v k_j): the FFT frequency (m + j) dOmega, conjugate below zero
     idx = m[:, None] + j[None, :]
     Pi = P[np.clip(np.abs(idx), 0, P.shape[0] - 1)]                 # (rows, 2J+1, wheels)
@@ -128,7 +131,8 @@ def _press(tg: TrackOnGround, v: float, positions: np.ndarray, P: np.ndarray, pl
     Pi = np.where((np.abs(idx) >= P.shape[0])[..., None], 0.0, Pi)
     Q = np.einsum("rjw,jw->rj", Pi, np.exp(1j * np.outer(k, positions)))
     keep = np.abs(j)[None, :] <= plan.J[rows][:, None]
-    return k, np.where(keep, kernel * Q, 0.0) * (plan.dk / (2 * np.pi))
+    coef = np.where(keep, kernel * Q, 0.0) * (plan.dk / (2 * np.pi))
+    return k, (coef if isinstance(layer, tuple) else coef[0])
 
 
 def _line(k: np.ndarray, dk: float, coef: np.ndarray, N: int, x0: float) -> np.ndarray:
@@ -336,6 +340,42 @@ def fixed_point_history(tg: TrackOnGround, v: float, positions, force_spectrum: 
     F[m] = (spectra.displacement * _taper(spectra.omega / (2 * np.pi), POINT_F_TOP)).T
     F[0] = spectra.displacement[:, 0].real
     return grid.to_time(F)
+
+
+def snapshots(tg: TrackOnGround, v: float, positions, force_spectrum: np.ndarray,
+              grid: Grid, times, x, table: StiffnessTable) -> np.ndarray:
+    """Every track layer's dynamic deflection along ``x`` (m) at the ``times`` (s): (n_times,
+    n_layers, n_x) m, by the aligned sums of :func:`layer_spectra` (frequencies to
+    :data:`POINT_F_TOP`, wavenumbers to :data:`POINT_K_CAP`), summed over frequency first
+    (``C_j(t) = sum_m coef_mj exp(i omega_m t)``), then over the wavenumbers at each ``x``."""
+    times, x = np.atleast_1d(np.asarray(times, float)), np.atleast_1d(np.asarray(x, float))
+    P = np.asarray(force_spectrum)
+    layers = tuple(range(len(tg.track.layers)))
+    plan = _plan(tg, v, grid, None, POINT_F_TOP, POINT_K_CAP)
+    J = int(plan.J.max())
+    taper = _taper(plan.omega / (2 * np.pi), POINT_F_TOP)
+    # 2 C_j(t), and U_0 = Re U(dOmega) (histories): its coefficients once, the real part below
+    C = np.zeros((len(layers), times.size, 2 * J + 1), complex)
+    first = np.zeros((len(layers), 2 * J + 1), complex)
+    for rows in _groups(plan, GROUP_BYTES, P.shape[1] * len(layers)):
+        k, coef = _press(tg, v, np.asarray(positions, float), P, plan, rows, table, layers)
+        jr = (k.size - 1) // 2
+        phase = np.exp(1j * np.outer(times, plan.omega[rows])) * (2 * taper[rows])
+        C[:, :, J - jr:J + jr + 1] += np.einsum("sr,lrj->lsj", phase, coef)
+        if rows[0] == 0:
+            first[:, J - jr:J + jr + 1] = coef[:, 0]
+    k = plan.dk * np.arange(-J, J + 1)
+    out = np.empty((times.size, len(layers), x.size))
+    step = max(1, int(PHASE_BYTES // (16 * k.size)))
+    for a in range(0, x.size, step):         # the phases (2J + 1, chunk): bounded
+        e = np.exp(1j * np.outer(k, x[a:a + step]))
+        out[..., a:a + step] = (np.real(np.einsum("lsj,jx->slx", C, e))
+                                + np.real(first @ e)[None, :, :])
+    return out * plan.omega[0] / (2 * np.pi)
+
+
+#: Bound (bytes) on the phases ``exp(i k x)`` of :func:`snapshots` held at once.
+PHASE_BYTES = 2 ** 26
 
 
 def force_spectrum(sim) -> np.ndarray:

@@ -56,6 +56,7 @@ from .track_on_ground import (
     _ends,
     _tails,
     dead_load_histories,
+    dead_load_snapshots,
 )
 from .train import Train
 from .window import DEFAULT_TOL, Grid, WindowError, choose_grid
@@ -304,7 +305,8 @@ def passage_grid(train: Train, v: float, irregularity, tol: float = DEFAULT_TOL,
         raise
 
 
-def passage_memory(tg: TrackOnGround, train: Train, grid: Grid, n_points: int = 0) -> float:
+def passage_memory(tg: TrackOnGround, train: Train, grid: Grid, n_points: int = 0,
+                   n_snapshot_values: int = 0) -> float:
     """Estimated peak bytes of :func:`simulate` on ``grid``: the ground's stiffness table,
     the Green's functions on their nodes (twice :func:`receptance_nodes`, as refined) and on
     a block of the contact solve, the quadrature's panels (:data:`GROUP_BYTES`), the spectra
@@ -319,18 +321,20 @@ def passage_memory(tg: TrackOnGround, train: Train, grid: Grid, n_points: int = 
     greens = 16.0 * n_layers * n_xi * (5 * n_nodes + _solve_block(m))
     solve = 16.0 * _solve_block(m) * m * m * 3
     points = (6 * ground_dynamic.GROUP_BYTES + 16.0 * n_points * (3 * n_freq + grid.n)
-              if n_points else 0.0)
+              if n_points or n_snapshot_values else 0.0)
+    if n_snapshot_values:       # the phases along x (bounded) and the layers' values
+        points += ground_dynamic.PHASE_BYTES + 16.0 * n_layers * n_snapshot_values * 4
     return (resources.BASELINE + table + greens + solve + GROUP_BYTES + points
             + resources.passage_bytes(grid.n, grid.n_time, m, n_layers, 0, n_dofs,
                                       len(train.vehicles), n_points))
 
 
 def check_passage(tg: TrackOnGround, train: Train, grid: Grid, what: str,
-                  n_points: int = 0) -> None:
+                  n_points: int = 0, n_snapshot_values: int = 0) -> None:
     """Refuse (:class:`~fourtrack.runtime.resources.ResourceError`) a passage on the ground
     whose :func:`passage_memory` is over the budget, before anything is allocated."""
     resources.check(
-        what, passage_memory(tg, train, grid, n_points),
+        what, passage_memory(tg, train, grid, n_points, n_snapshot_values),
         {"FFT grid": f"{grid.n:.4g} samples, {grid.duration:.4g} s at dt = {grid.dt:.3g} s "
                      "(plain window: the passage and the vehicles' decay)",
          "wheels": str(train.n_wheels)},
@@ -348,7 +352,8 @@ def _solve_block(m: int) -> int:
 
 def simulate(tg: TrackOnGround, train: Train, v: float, irregularity,
              tol: float = DEFAULT_TOL, g: float = 9.81, grid: Grid | None = None,
-             table: StiffnessTable | None = None, points=()) -> Simulation:
+             table: StiffnessTable | None = None, points=(), snapshot_times=(),
+             snapshot_x=()) -> Simulation:
     """Passage of ``train`` at ``v`` (m/s) over ``irregularity`` on the track on the ground:
     the contact forces, the wheels, every layer under the contacts, the vehicles' DOFs.
 
@@ -361,8 +366,10 @@ def simulate(tg: TrackOnGround, train: Train, v: float, irregularity,
     :func:`~fourtrack.runtime.ground_dynamic.fixed_point_history` (frequencies to 250 Hz,
     wavenumbers to 20 rad/m: within 2e-3 of the rail's peak) and its dead load from the
     moving constant loads (:func:`~fourtrack.runtime.track_on_ground.dead_load_histories`,
-    the loads within 60 m); snapshots are not computed on the ground (empty).  Accuracy:
-    module docstring.
+    the loads within 60 m).  Snapshots (every layer along ``snapshot_x`` at
+    ``snapshot_times``) likewise (:func:`~fourtrack.runtime.ground_dynamic.snapshots`,
+    :func:`~fourtrack.runtime.track_on_ground.dead_load_snapshots`).  Accuracy: module
+    docstring.
     """
     v, tol = _check_passage_arguments("ground_passage.simulate", tg.track, train, v, tol)
     checks.instance("ground_passage.simulate", "irregularity", irregularity,
@@ -376,8 +383,10 @@ def simulate(tg: TrackOnGround, train: Train, v: float, irregularity,
     # t = 0 (the leading wheel at x = 0) on a sample, as in every passage
     grid = replace(grid, t0=np.floor(grid.t0 / grid.dt + 1e-9) * grid.dt)
     n_freq = grid.n // 2 + 1
+    st, sx = np.atleast_1d(np.asarray(snapshot_times, float)), np.atleast_1d(
+        np.asarray(snapshot_x, float))
     check_passage(tg, train, grid, f"the passage at v = {v:g} m/s on the ground",
-                  int(np.size(points)))
+                  int(np.size(points)), st.size * sx.size)
     if table is None:
         table = stiffness_table(tg)
     Omega = grid.Omega
@@ -413,6 +422,11 @@ def simulate(tg: TrackOnGround, train: Train, v: float, irregularity,
             point_displacement=fixed_point_history(tg, v, positions, force, grid, points,
                                                    table),
             point_dead_load=dead_load_histories(tg, v, static, positions, points, t))
+    if st.size and sx.size:
+        fields.update(
+            snapshot_times=st, snapshot_x=sx,
+            snapshots=ground_dynamic.snapshots(tg, v, positions, force, grid, st, sx, table),
+            snapshot_dead_load=dead_load_snapshots(tg, v, static, positions, st, sx))
     sim = Simulation(
         time=t,
         positions=positions,

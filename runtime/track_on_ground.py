@@ -396,22 +396,34 @@ def ground_histories(tg: TrackOnGround, v: float, loads, positions, points, t,
 def _pass_by(v: float, grid: SpeedGrid, values, loads: np.ndarray, positions: np.ndarray,
              x0: float, t: np.ndarray, L: float) -> tuple[np.ndarray, np.ndarray]:
     """The field ``values`` (per unit load, of ``xi``) at the fixed ``x0`` while the loads
-    pass, and its time derivative ``-v d/dxi``: every wheel's field within ``L`` m
-    (``xi = x0 - v t + l_i``), tapered (``cos^2``) over the last fifth, the slope with the
-    taper's own."""
-    xi = (x0 - v * t[None, :] + positions[:, None]).ravel()
+    pass, and its time derivative ``-v d/dxi`` (:func:`_loads_field` at ``xi = x0 - v t +
+    l_i``)."""
+    u, du = _loads_field(v, grid, values, loads, x0 - v * t[None, :] + positions[:, None], L)
+    return u, -v * du
+
+
+def _loads_field(v: float, grid: SpeedGrid, values, loads: np.ndarray, xi: np.ndarray,
+                 L: float, derivative: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """``sum_i loads_i f(xi_i)`` over the wheels (``xi``: (wheels, n) m ahead of each) and its
+    ``xi``-derivative: every wheel's field within ``L`` m, tapered (``cos^2``) over the last
+    fifth, the slope with the taper's own."""
+    shape = xi.shape
+    xi = xi.ravel()
     near = np.abs(xi) < L
     vv = np.array([float(v)])
-    u, du = np.zeros(xi.size), np.zeros(xi.size)
+    u = np.zeros(xi.size)
     a = np.clip((np.abs(xi[near]) - 0.8 * L) / (0.2 * L), 0.0, 1.0)
     taper = np.cos(0.5 * np.pi * a) ** 2
-    dtaper = np.where((a > 0) & (a < 1), -0.5 * np.pi * np.sin(np.pi * a) / (0.2 * L),
-                      0.0) * np.sign(xi[near])
     un = _moving_sum(vv, xi[near], grid, values)[0, 0]
     u[near] = un * taper
+    total = loads @ u.reshape(shape)
+    if not derivative:
+        return total, None
+    du = np.zeros(xi.size)
+    dtaper = np.where((a > 0) & (a < 1), -0.5 * np.pi * np.sin(np.pi * a) / (0.2 * L),
+                      0.0) * np.sign(xi[near])
     du[near] = _moving_sum(vv, xi[near], grid, values, True)[0, 0] * taper + un * dtaper
-    return (loads @ u.reshape(positions.size, -1),
-            -v * (loads @ du.reshape(positions.size, -1)))
+    return total, loads @ du.reshape(shape)
 
 
 def dead_load_histories(tg: TrackOnGround, v: float, loads, positions, x, t, layer: int = 0,
@@ -431,7 +443,40 @@ def dead_load_histories(tg: TrackOnGround, v: float, loads, positions, x, t, lay
 
     out = np.empty((t.size, x.size))
     for j, x0 in enumerate(x):
-        out[:, j] = _pass_by(v, grid, values, loads, positions, x0, t, L)[0]
+        out[:, j] = _loads_field(v, grid, values, loads,
+                                 x0 - v * t[None, :] + positions[:, None], L, False)[0]
+    return out
+
+
+def dead_load_snapshots(tg: TrackOnGround, v: float, loads, positions, times, x,
+                        grid: SpeedGrid | None = None) -> np.ndarray:
+    """Every track layer (m, (n_times, n_layers, n_x)) along ``x`` (m) at the ``times`` (s)
+    under the static ``loads`` running at ``v`` (as :func:`dead_load_histories`)."""
+    x, times = _xi(x), _xi(times)
+    loads, positions = np.asarray(loads, float), np.asarray(positions, float)
+    L = reach(0.0)
+    if grid is None:
+        grid = vibration_grid(tg, v, v, L)
+    n_layers, kept = len(tg.track.layers), {}
+
+    def every(k, omega):
+        """Every layer's kernel at the grid's nodes (the same nodes at every call: kept)."""
+        key = (k.tobytes(), omega.tobytes())
+        if key not in kept:
+            d1, ratios, _ = stack.condensed(tg.track.module, k, omega, tg.track.params,
+                                            tg.foundation(k, omega, grid.table))
+            kept.clear()
+            kept[key] = (ratios[:n_layers] / d1).T
+        return kept[key]
+
+    out = np.empty((times.size, n_layers, x.size))
+    for layer in range(n_layers):
+        def values(k, omega, layer=layer):
+            return every(k, omega)[:, layer:layer + 1]
+
+        for s, ts in enumerate(times):
+            out[s, layer] = _loads_field(v, grid, values, loads,
+                                         x[None, :] - v * ts + positions[:, None], L, False)[0]
     return out
 
 

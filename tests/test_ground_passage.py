@@ -262,10 +262,33 @@ def test_run_on_a_soil(tmp_path, capsys):
         assert dead(passing) == pytest.approx(w["rail_dead_load_m"], rel=1e-4)
 
 
+def test_snapshots_on_a_soil_are_the_layers_under_the_wheels(mezher, bogie):
+    """A snapshot of every layer at an instant of the passage (the fixed frame's aligned
+    sums, summed over frequency first) at the wheels' positions against the passage's own
+    layers under the wheels (the moving frame's quadrature): within 2e-3 of each layer's
+    peak; the dead load's snapshot of the rail there against the wheels' (1e-4)."""
+    tg, table = mezher
+    v, dip = 70.0, CosineDip(10.0, 2.0, 1e-3)
+    grid = ground_passage.passage_grid(bogie, v, dip)
+    t0 = np.floor(grid.t0 / grid.dt + 1e-9) * grid.dt          # as simulate places it
+    n = int(round((0.2 - t0) / grid.dt))
+    ts = t0 + n * grid.dt
+    pos = bogie.wheel_positions
+    sim = ground_passage.simulate(tg, bogie, v, dip, grid=grid, table=table,
+                                  snapshot_times=[ts], snapshot_x=v * ts - pos)
+    assert sim.time[n] == pytest.approx(ts, abs=1e-12)
+    for layer in range(sim.layer_displacement.shape[1]):
+        peak = np.abs(sim.layer_displacement[:, layer]).max()
+        np.testing.assert_allclose(sim.snapshots[0, layer], sim.layer_displacement[n, layer],
+                                   rtol=0, atol=2e-3 * peak)
+    np.testing.assert_allclose(sim.snapshot_dead_load[0, 0], sim.rail_dead_load, rtol=1e-4)
+
+
 @pytest.mark.parametrize(("irregularity", "output", "named"), [
     ('type = "harmonic"\nwavelength = 2.0\namplitude = 1e-4', "[output]\npoints = [0.0]",
      "fixed points"),
-    (DIP, "[output]\nsnapshot_times = [0.1]\nsnapshot_x = [0.0, 10.0, 11]", "snapshots"),
+    ('type = "harmonic"\nwavelength = 2.0\namplitude = 1e-4',
+     "[output]\nsnapshot_times = [0.1]\nsnapshot_x = [0.0, 10.0, 11]", "snapshots"),
     (DIP, "[output]\nground_points = [[0.0, 10.0]]", "ground points"),
 ])
 def test_a_soil_study_refuses_what_it_does_not_compute(tmp_path, irregularity, output, named):
