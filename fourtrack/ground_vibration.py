@@ -104,6 +104,7 @@ def study(scenario: Scenario) -> list[GroundVibration]:
                                                    o.tolerance, o.f_max)
             ground_passage.check_passage(
                 tg, train, grids[v], f"{scenario.source}: the passage at v = {v:g} m/s")
+            ground_dynamic.check_points(tg, v, grids[v], o.ground_points)
     table = ground_passage.stiffness_table(tg) if scenario.passage else None
     out = []
     for v in scenario.speeds:       # one speed grid each (a few speeds)

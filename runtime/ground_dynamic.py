@@ -187,8 +187,20 @@ def point_spectra(tg: TrackOnGround, v: float, positions, force_spectrum: np.nda
     same wavenumbers, at 10, 20 and 50 m from a bogie's dip passage at 70 m/s on soil profile
     3 (seen 1.6e-4); the same assembly with the rail's kernel for the ground's gives the rail
     at fixed points within 2e-3 of the passage's own (moving-frame) rail under the wheels
-    (seen 1e-3, most of it the frequencies left out above 250 Hz).
+    (seen 1e-3 at 40 m/s, from the frequencies above 250 Hz and the wavenumbers above 10
+    rad/m that the test leaves out).
     """
+    pts, plan = check_points(tg, v, grid, points, f_top)
+    P = np.asarray(force_spectrum)
+    U = _point_spectra(tg, v, np.asarray(positions, float), P, plan, pts, table)
+    return PointSpectra(plan.omega, pts, U)
+
+
+def check_points(tg: TrackOnGround, v: float, grid: Grid, points, f_top: float = F_TOP
+                 ) -> tuple[np.ndarray, _Plan]:
+    """Refuse, before anything runs, ground points the dynamic forces' vibration does not
+    compute (within :data:`MIN_CLEARANCE` of the strip), a grid that is not the plain
+    window, or a computation over the memory budget; returns the points and the plan."""
     pts = np.atleast_2d(np.asarray(points, dtype=float))
     if pts.ndim != 2 or pts.shape[1] != 2 or not np.all(np.isfinite(pts)):
         raise checks.InputValueError("ground points must be finite [x, y] pairs (m)")
@@ -204,11 +216,9 @@ def point_spectra(tg: TrackOnGround, v: float, positions, force_spectrum: np.nda
     if grid.decay:
         raise GroundError("the ground's vibration of the dynamic forces needs the passage on "
                           "the plain window (a soil has no exponential window)")
-    P = np.asarray(force_spectrum)
     plan = _plan(tg, v, grid, pts[:, 1], f_top, K_HI)
     _check_memory(plan, pts.shape[0])
-    U = _point_spectra(tg, v, np.asarray(positions, float), P, plan, pts, table)
-    return PointSpectra(plan.omega, pts, U)
+    return pts, plan
 
 
 def force_histories(tg: TrackOnGround, v: float, positions, force_spectrum: np.ndarray,
