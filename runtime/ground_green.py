@@ -26,10 +26,10 @@ How ``g`` is computed, per frequency:
   nodes in every row, so ``g`` comes out on the same ``rho = omega r`` nodes in every row.
 * ``g`` between the nodes: cubic Lagrange in ``log r``.
 
-Accuracy (``tests/test_ground_vibration.py``): ``g`` against the static Boussinesq solution
-of a half-space, and its strip average summed along ``x`` against the package's lateral
-integral :func:`~fourtrack.runtime.ground.surface_response` (a second method) on soil
-profile 3; stated in :func:`point_green`.
+Accuracy (``tests/test_ground_dynamic.py``): ``g`` against the static Boussinesq solution
+of a half-space (1e-3, seen 5e-5 at 5 m), and its strip average summed along the track
+against the package's lateral integral :func:`~fourtrack.runtime.ground.surface_response`
+(a second method) on soil profile 3 (1e-3 of a point's peak spectrum, seen 1.6e-4).
 """
 
 from __future__ import annotations
@@ -112,10 +112,6 @@ class FlexibilityPlane:
         C = (1 - top.poisson_ratio) / (top.shear_modulus * (1 + 2j * top.damping_ratio))
         return cls(lw, u, values, log_k, qs, complex(C))
 
-    def __call__(self, kappa: np.ndarray, omega: float) -> np.ndarray:
-        """``kappa H_zz`` at the wavenumbers ``kappa`` (rad/m, > 0) and one ``omega`` (> 0)."""
-        return self.rows(np.log(np.asarray(kappa, float) / omega), np.array([omega]))[0]
-
     def rows(self, u: np.ndarray, omega: np.ndarray) -> np.ndarray:
         """``kappa H_zz`` at ``kappa = omega exp(u)``: the same ``u`` (1-D, ascending) for
         every frequency ``omega`` (1-D, > 0); shape ``(omega.size, u.size)``."""
@@ -178,12 +174,10 @@ class PointGreen:
         t = s - i - 1.0          # in [0, 1): between nodes i + 1 and i + 2
         w = (-t * (t - 1) * (t - 2) / 6, (t + 1) * (t - 1) * (t - 2) / 2,
              -(t + 1) * t * (t - 2) / 2, (t + 1) * t * (t - 1) / 6)
-        flat = self.values[rows]
+        row = np.asarray(rows).reshape((-1,) + (1,) * (r.ndim - 1))
         out = np.zeros(r.shape, complex)
-        base = np.arange(len(rows)).reshape((-1,) + (1,) * (r.ndim - 1)) * self.log_rho.size
-        vals = flat.ravel()
-        for a in range(4):
-            out += w[a] * vals[base + i + a]
+        for a in range(4):      # gathered in place: no copy of the rows' values
+            out += w[a] * self.values[row, i + a]
         return out
 
 
