@@ -78,15 +78,6 @@ def _check(scenario: Scenario) -> None:
         raise tog.GroundError(
             f"{scenario.source}: a harmonic rail profile never ends, so its passage has no "
             "ground vibration history here; give a cosine dip or a sampled profile")
-    b = 0.5 * scenario.contact_width
-    close = [y for _, y in scenario.output.ground_points
-             if abs(y) - b < ground_dynamic.MIN_CLEARANCE]
-    if close:
-        raise tog.GroundError(
-            f"{scenario.source}: ground point y = {close[0]:g} m: with an [irregularity] the "
-            f"ground points must be at least {ground_dynamic.MIN_CLEARANCE:g} m beyond the "
-            f"contact strip, |y| >= {b + ground_dynamic.MIN_CLEARANCE:g} m (the track under "
-            "the wheels is `fourtrack run`'s output)")
 
 
 def study(scenario: Scenario) -> list[GroundVibration]:
@@ -104,7 +95,8 @@ def study(scenario: Scenario) -> list[GroundVibration]:
                                                    o.tolerance, o.f_max)
             ground_passage.check_passage(
                 tg, train, grids[v], f"{scenario.source}: the passage at v = {v:g} m/s")
-            ground_dynamic.check_points(tg, v, grids[v], o.ground_points)
+            ground_dynamic.check_points(tg, v, grids[v], o.ground_points,
+                                        where=f"{scenario.source}: ")
     table = ground_passage.stiffness_table(tg) if scenario.passage else None
     out = []
     for v in scenario.speeds:       # one speed grid each (a few speeds)

@@ -196,11 +196,12 @@ def point_spectra(tg: TrackOnGround, v: float, positions, force_spectrum: np.nda
     return PointSpectra(plan.omega, pts, U)
 
 
-def check_points(tg: TrackOnGround, v: float, grid: Grid, points, f_top: float = F_TOP
-                 ) -> tuple[np.ndarray, _Plan]:
+def check_points(tg: TrackOnGround, v: float, grid: Grid, points, f_top: float = F_TOP,
+                 where: str = "") -> tuple[np.ndarray, _Plan]:
     """Refuse, before anything runs, ground points the dynamic forces' vibration does not
     compute (within :data:`MIN_CLEARANCE` of the strip), a grid that is not the plain
-    window, or a computation over the memory budget; returns the points and the plan."""
+    window, or a computation over the memory budget (messages start with ``where``);
+    returns the points and the plan."""
     pts = np.atleast_2d(np.asarray(points, dtype=float))
     if pts.ndim != 2 or pts.shape[1] != 2 or not np.all(np.isfinite(pts)):
         raise checks.InputValueError("ground points must be finite [x, y] pairs (m)")
@@ -209,15 +210,15 @@ def check_points(tg: TrackOnGround, v: float, grid: Grid, points, f_top: float =
     if np.any(near):
         y = pts[near, 1][0]
         raise GroundError(
-            f"ground point y = {y:g} m is within {MIN_CLEARANCE:g} m of the track's contact "
+            f"{where}ground point y = {y:g} m is within {MIN_CLEARANCE:g} m of the track's contact "
             f"strip (half width {b:g} m): the ground's vibration of the dynamic forces is "
             f"computed away from the strip, |y| >= {b + MIN_CLEARANCE:g} m; the track itself "
             "is the passage's output")
     if grid.decay:
-        raise GroundError("the ground's vibration of the dynamic forces needs the passage on "
-                          "the plain window (a soil has no exponential window)")
+        raise GroundError(f"{where}the ground's vibration of the dynamic forces needs the "
+                          "passage on the plain window (a soil has no exponential window)")
     plan = _plan(tg, v, grid, pts[:, 1], f_top, K_HI)
-    _check_memory(plan, pts.shape[0])
+    _check_memory(plan, pts.shape[0], where)
     return pts, plan
 
 
@@ -239,14 +240,14 @@ def force_histories(tg: TrackOnGround, v: float, positions, force_spectrum: np.n
     return GroundHistories(t, spectra.points, disp, vel)
 
 
-def _check_memory(plan: _Plan, n_points: int) -> None:
+def _check_memory(plan: _Plan, n_points: int, where: str = "") -> None:
     """Refuse before allocating: the point-load Green's function (every frequency, its
     transform's nodes), the spectra of a group of frequencies and the points' spectra."""
     n_m = plan.omega.size
     nodes = int(np.ceil((U_TO - U_FROM) * N_LOG))
     need = (resources.BASELINE + 16.0 * n_m * nodes * 2 + 6 * GROUP_BYTES
             + 16.0 * n_points * n_m)
-    resources.check("the ground's vibration of the dynamic forces", need,
+    resources.check(f"{where}the ground's vibration of the dynamic forces", need,
                     {"frequencies": f"{n_m} (to {plan.omega[-1] / (2 * np.pi):.4g} Hz)",
                      "points": str(n_points)},
                     "Use fewer ground points or a shorter passage window.")
@@ -309,8 +310,9 @@ def histories(spectra: PointSpectra, t, f_top: float = F_TOP) -> GroundHistories
 
 #: Fixed points on the track: frequencies to POINT_F_TOP Hz (tapered from 5/6 of it) and
 #: wavenumbers to POINT_K_CAP rad/m: the rail within 2e-3 of its peak of the passage's
-#: own under the wheels (``tests/test_ground_passage.py``; a bogie over a 2 m dip on profile
-#: 3: seen 4.5e-4 at 70 m/s, 1.8e-3 with 10 rad/m, 1.7e-3 with 10 rad/m and 400 Hz).
+#: own under the wheels (``tests/test_ground_passage.py``, 40 m/s).  Chosen after measuring
+#: once, a bogie over a 2 m dip on profile 3 at 70 m/s: 4.5e-4; 1.8e-3 with 10 rad/m, 1.7e-3
+#: with 10 rad/m and 400 Hz (the wavenumbers matter more than the frequencies).
 POINT_F_TOP, POINT_K_CAP = 250.0, 20.0
 
 

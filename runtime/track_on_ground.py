@@ -437,15 +437,34 @@ def dead_load_histories(tg: TrackOnGround, v: float, loads, positions, x, t, lay
     L = reach(0.0)
     if grid is None:
         grid = vibration_grid(tg, v, v, L)
+    every = _layer_values(tg, grid)
 
     def values(k, omega):
-        return tg.kernel(k, omega, layer, grid.table)[:, None]
+        return every(k, omega)[:, layer:layer + 1]
 
     out = np.empty((t.size, x.size))
     for j, x0 in enumerate(x):
         out[:, j] = _loads_field(v, grid, values, loads,
                                  x0 - v * t[None, :] + positions[:, None], L, False)[0]
     return out
+
+
+def _layer_values(tg: TrackOnGround, grid: SpeedGrid):
+    """``values(k, omega)``: every layer's kernel ``w_layer / p`` (points, layers) on the
+    grid's table; a moving constant load meets the same nodes at every call, so the last
+    call's result is kept."""
+    n_layers, kept = len(tg.track.layers), {}
+
+    def every(k, omega):
+        key = (k.tobytes(), omega.tobytes())
+        if key not in kept:
+            d1, ratios, _ = stack.condensed(tg.track.module, k, omega, tg.track.params,
+                                            tg.foundation(k, omega, grid.table))
+            kept.clear()
+            kept[key] = (ratios[:n_layers] / d1).T
+        return kept[key]
+
+    return every
 
 
 def dead_load_snapshots(tg: TrackOnGround, v: float, loads, positions, times, x,
@@ -457,18 +476,8 @@ def dead_load_snapshots(tg: TrackOnGround, v: float, loads, positions, times, x,
     L = reach(0.0)
     if grid is None:
         grid = vibration_grid(tg, v, v, L)
-    n_layers, kept = len(tg.track.layers), {}
-
-    def every(k, omega):
-        """Every layer's kernel at the grid's nodes (the same nodes at every call: kept)."""
-        key = (k.tobytes(), omega.tobytes())
-        if key not in kept:
-            d1, ratios, _ = stack.condensed(tg.track.module, k, omega, tg.track.params,
-                                            tg.foundation(k, omega, grid.table))
-            kept.clear()
-            kept[key] = (ratios[:n_layers] / d1).T
-        return kept[key]
-
+    n_layers = len(tg.track.layers)
+    every = _layer_values(tg, grid)
     out = np.empty((times.size, n_layers, x.size))
     for layer in range(n_layers):
         def values(k, omega, layer=layer):

@@ -19,13 +19,19 @@ POINTS = np.array([[10.0, 10.0], [-5.0, 20.0], [10.0, 50.0]])
 
 
 @pytest.fixture(scope="module")
-def dip_passage():
-    """A bogie at 70 m/s over a 2 m, 1 mm dip on the Mezher track on profile 3, and the
-    ground's spectra at three points."""
+def bogie_on_soil():
+    """The Mezher track on profile 3 (3 m contact), its stiffness table, a bogie."""
     track = Track.from_catalog("ballasted_track_ground", "ballasted_track_ground_mezher")
     tg = tog.TrackOnGround(track, load_soil("mezher_profile_3"), 3.0)
-    table = ground_passage.stiffness_table(tg)
-    train = Train((Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper"),))
+    return tg, ground_passage.stiffness_table(tg), Train(
+        (Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper"),))
+
+
+@pytest.fixture(scope="module")
+def dip_passage(bogie_on_soil):
+    """A bogie at 70 m/s over a 2 m, 1 mm dip on the Mezher track on profile 3, and the
+    ground's spectra at three points."""
+    tg, table, train = bogie_on_soil
     v = 70.0
     sim = ground_passage.simulate(tg, train, v, CosineDip(10.0, 2.0, 1e-3), table=table)
     P = ground_dynamic.force_spectrum(sim)
@@ -95,15 +101,12 @@ def test_histories_are_causal_and_the_velocity_is_the_derivative(dip_passage):
         assert np.abs(fd - vel).max() <= 1e-3 * np.abs(vel).max(), p
 
 
-def test_the_assembly_gives_the_passages_rail_under_the_wheels():
+def test_the_assembly_gives_the_passages_rail_under_the_wheels(bogie_on_soil):
     """The same aligned sums with the rail's kernel: the rail at fixed points, at the
     instants a wheel passes them, against the passage's rail under that wheel (the moving
     frame's adaptive quadrature): within 2e-3 of the rail's peak (seen 1e-3; frequencies to
     250 Hz, wavenumbers to 10 rad/m)."""
-    track = Track.from_catalog("ballasted_track_ground", "ballasted_track_ground_mezher")
-    tg = tog.TrackOnGround(track, load_soil("mezher_profile_3"), 3.0)
-    table = ground_passage.stiffness_table(tg)
-    train = Train((Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper"),))
+    tg, table, train = bogie_on_soil
     v = 40.0
     sim = ground_passage.simulate(tg, train, v, CosineDip(5.0, 6.0, 1e-3), table=table)
     P = ground_dynamic.force_spectrum(sim)

@@ -325,7 +325,7 @@ def test_ground_vibration_of_a_dip_passage(tmp_path, capsys):
     static = Train((Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper"),)
                    ).static_wheel_loads()
     assert np.all(np.array(r["max_contact_force_n"]) > static)
-    for output, named in (("[output]\nground_points = [[11.0, 2.0]]", "beyond the contact"),):
+    for output, named in (("[output]\nground_points = [[11.0, 2.0]]", "contact strip"),):
         path.write_text(DIP_ON_SOIL.format(irregularity=DIP, output=output))
         with pytest.raises(tog.GroundError, match=named):
             ground_vibration.study(load_scenario(path))
