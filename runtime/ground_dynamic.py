@@ -342,51 +342,62 @@ def rail_histories(tg: TrackOnGround, v: float, positions, force_spectrum: np.nd
     return histories(spectra, t, f_top).displacement
 
 
-def fixed_point_history(tg: TrackOnGround, v: float, positions, force_spectrum: np.ndarray,
-                        grid: Grid, x, table: StiffnessTable, layer: int = 0) -> np.ndarray:
-    """:func:`layer_spectra` on the passage's own time axis, ``grid.time``: (n_t, n_x) m, by
-    one inverse FFT (the spectra are on the grid's frequencies)."""
-    spectra = layer_spectra(tg, v, positions, force_spectrum, grid, x, table, layer)
-    F = np.zeros((grid.n // 2 + 1, spectra.points.shape[0]), complex)
-    m = np.rint(spectra.omega / spectra.omega[0]).astype(np.int64)
-    F[m] = (spectra.displacement * _taper(spectra.omega / (2 * np.pi), POINT_F_TOP)).T
-    F[0] = spectra.displacement[:, 0].real
-    return grid.to_time(F)
+def track_fields(tg: TrackOnGround, v: float, positions, force_spectrum: np.ndarray,
+                 grid: Grid, table: StiffnessTable, points=(), times=(), x=(),
+                 point_layer: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """The track under the dynamic forces, from one pass over the frequencies (the press's
+    coefficients at every ``(k, omega)`` are the costly part, shared):
 
+    * ``point_layer``'s deflection at the fixed ``points`` (m) on the passage's own time
+      axis, ``grid.time``: (n_t, n_points) m, by one inverse FFT (the spectra of
+      :func:`layer_spectra` are on the grid's frequencies);
+    * every layer along ``x`` (m) at the ``times`` (s): (n_times, n_layers, n_x) m, summed
+      over frequency first (``C_j(t) = sum_m coef_mj exp(i omega_m t)``), then over the
+      wavenumbers at each ``x`` (phases in chunks of :data:`PHASE_BYTES`).
 
-def snapshots(tg: TrackOnGround, v: float, positions, force_spectrum: np.ndarray,
-              grid: Grid, times, x, table: StiffnessTable) -> np.ndarray:
-    """Every track layer's dynamic deflection along ``x`` (m) at the ``times`` (s): (n_times,
-    n_layers, n_x) m, by the aligned sums of :func:`layer_spectra` (frequencies to
-    :data:`POINT_F_TOP`, wavenumbers to :data:`POINT_K_CAP`), summed over frequency first
-    (``C_j(t) = sum_m coef_mj exp(i omega_m t)``), then over the wavenumbers at each ``x``."""
+    Frequencies to :data:`POINT_F_TOP` (tapered), wavenumbers to :data:`POINT_K_CAP`; the
+    mean as in :func:`histories` (``U(0) = Re U(dOmega)``)."""
+    points = np.atleast_1d(np.asarray(points, float))
     times, x = np.atleast_1d(np.asarray(times, float)), np.atleast_1d(np.asarray(x, float))
-    P = np.asarray(force_spectrum)
-    layers = tuple(range(len(tg.track.layers)))
+    P, positions = np.asarray(force_spectrum), np.asarray(positions, float)
+    n_layers = len(tg.track.layers)
+    snap = bool(times.size and x.size)
+    layers = tuple(range(n_layers)) if snap else (point_layer,)
+    at_points = layers.index(point_layer)
     plan = _plan(tg, v, grid, None, POINT_F_TOP, POINT_K_CAP)
     J = int(plan.J.max())
     taper = _taper(plan.omega / (2 * np.pi), POINT_F_TOP)
-    # 2 C_j(t), and U_0 = Re U(dOmega) (histories): its coefficients once, the real part below
-    C = np.zeros((len(layers), times.size, 2 * J + 1), complex)
-    first = np.zeros((len(layers), 2 * J + 1), complex)
+    U = np.zeros((points.size, plan.omega.size), complex)
+    C = np.zeros((len(layers), times.size, 2 * J + 1), complex)      # 2 C_j(t)
+    first = np.zeros((len(layers), 2 * J + 1), complex)              # U(dOmega)'s
     for rows in _groups(plan, GROUP_BYTES, P.shape[1] * len(layers)):
-        k, coef = _press(tg, v, np.asarray(positions, float), P, plan, rows, table, layers)
-        jr = (k.size - 1) // 2
-        phase = np.exp(1j * np.outer(times, plan.omega[rows])) * (2 * taper[rows])
-        C[:, :, J - jr:J + jr + 1] += np.einsum("sr,lrj->lsj", phase, coef)
-        if rows[0] == 0:
-            first[:, J - jr:J + jr + 1] = coef[:, 0]
-    k = plan.dk * np.arange(-J, J + 1)
-    out = np.empty((times.size, len(layers), x.size))
-    step = max(1, int(PHASE_BYTES // (16 * k.size)))
-    for a in range(0, x.size, step):         # the phases (2J + 1, chunk): bounded
-        e = np.exp(1j * np.outer(k, x[a:a + step]))
-        out[..., a:a + step] = (np.real(np.einsum("lsj,jx->slx", C, e))
-                                + np.real(first @ e)[None, :, :])
-    return out * plan.omega[0] / (2 * np.pi)
+        k, coef = _press(tg, v, positions, P, plan, rows, table, layers)
+        if points.size:
+            U[:, rows] = (coef[at_points] @ np.exp(1j * np.outer(k, points))).T
+        if snap:
+            jr = (k.size - 1) // 2
+            phase = np.exp(1j * np.outer(times, plan.omega[rows])) * (2 * taper[rows])
+            C[:, :, J - jr:J + jr + 1] += np.einsum("sr,lrj->lsj", phase, coef)
+            if rows[0] == 0:
+                first[:, J - jr:J + jr + 1] = coef[:, 0]
+    F = np.zeros((grid.n // 2 + 1, points.size), complex)
+    m = np.rint(plan.omega / plan.omega[0]).astype(np.int64)
+    F[m] = (U * taper).T
+    F[0] = U[:, 0].real
+    fixed = grid.to_time(F)
+    along = np.zeros((times.size, n_layers, x.size))
+    if snap:
+        k = plan.dk * np.arange(-J, J + 1)
+        step = max(1, int(PHASE_BYTES // (16 * k.size)))
+        for a in range(0, x.size, step):         # the phases (2J + 1, chunk): bounded
+            e = np.exp(1j * np.outer(k, x[a:a + step]))
+            along[..., a:a + step] = (np.real(np.einsum("lsj,jx->slx", C, e))
+                                      + np.real(first @ e)[None, :, :])
+        along *= plan.omega[0] / (2 * np.pi)
+    return fixed, along
 
 
-#: Bound (bytes) on the phases ``exp(i k x)`` of :func:`snapshots` held at once.
+#: Bound (bytes) on the phases ``exp(i k x)`` of :func:`track_fields` held at once.
 PHASE_BYTES = 2 ** 26
 
 

@@ -35,7 +35,6 @@ from scipy.interpolate import CubicSpline
 
 from . import checks, ground_dynamic, resources, stack
 from .ground import in_threads
-from .ground_dynamic import fixed_point_history
 from .ground_table import StiffnessTable
 from .interaction import excitation, times_blocks, vehicle_forces
 from .irregularity import CosineDip, Harmonic, SampledProfile
@@ -363,11 +362,11 @@ def simulate(tg: TrackOnGround, train: Train, v: float, irregularity,
     dense (the train's vehicles all couple through the ground).  The dead load under the
     wheels is the same Green's functions at ``Omega = 0``.  At fixed ``points`` (x, m) the
     rail's dynamic deflection comes from the contact forces' spectra by
-    :func:`~fourtrack.runtime.ground_dynamic.fixed_point_history` (frequencies to 250 Hz,
+    :func:`~fourtrack.runtime.ground_dynamic.track_fields` (frequencies to 250 Hz,
     wavenumbers to 20 rad/m: within 2e-3 of the rail's peak) and its dead load from the
     moving constant loads (:func:`~fourtrack.runtime.track_on_ground.dead_load_histories`,
     the loads within 60 m).  Snapshots (every layer along ``snapshot_x`` at
-    ``snapshot_times``) likewise (:func:`~fourtrack.runtime.ground_dynamic.snapshots`,
+    ``snapshot_times``) likewise, from the same pass over the frequencies (its dead load by
     :func:`~fourtrack.runtime.track_on_ground.dead_load_snapshots`).  Accuracy: module
     docstring.
     """
@@ -416,17 +415,19 @@ def simulate(tg: TrackOnGround, train: Train, v: float, irregularity,
     t = grid.time
     points = np.atleast_1d(np.asarray(points, dtype=float))
     fields = _no_fields(t.size, n_layers)
-    if points.size:
-        fields.update(
-            points=points,
-            point_displacement=fixed_point_history(tg, v, positions, force, grid, points,
-                                                   table),
-            point_dead_load=dead_load_histories(tg, v, static, positions, points, t))
-    if st.size and sx.size:
-        fields.update(
-            snapshot_times=st, snapshot_x=sx,
-            snapshots=ground_dynamic.snapshots(tg, v, positions, force, grid, st, sx, table),
-            snapshot_dead_load=dead_load_snapshots(tg, v, static, positions, st, sx))
+    snap = bool(st.size and sx.size)
+    if points.size or snap:
+        # one pass over the frequencies for both (the press's coefficients are shared)
+        fixed, along = ground_dynamic.track_fields(tg, v, positions, force, grid, table,
+                                                   points, st if snap else (), sx)
+        if points.size:
+            fields.update(points=points, point_displacement=fixed,
+                          point_dead_load=dead_load_histories(tg, v, static, positions,
+                                                              points, t))
+        if snap:
+            fields.update(snapshot_times=st, snapshot_x=sx, snapshots=along,
+                          snapshot_dead_load=dead_load_snapshots(tg, v, static, positions,
+                                                                 st, sx))
     sim = Simulation(
         time=t,
         positions=positions,
