@@ -50,12 +50,12 @@ from pathlib import Path
 
 import numpy as np
 
-from fourtrack.runtime import receptance as rec
-from fourtrack.runtime import stack
-from fourtrack.runtime.irregularity import CosineDip
-from fourtrack.runtime.simulation import simulate
-from fourtrack.runtime.track import Track
-from fourtrack.runtime.train import Train, Vehicle
+from fourtrack.runtime.excitation.irregularity import CosineDip
+from fourtrack.runtime.passage.simulation import simulate
+from fourtrack.runtime.track import receptance as rec
+from fourtrack.runtime.track import stack
+from fourtrack.runtime.track.track import Track
+from fourtrack.runtime.vehicle.train import Train, Vehicle
 
 V = 80.0
 N_FREQ = 4096
@@ -214,10 +214,10 @@ def bench_receptance(quick: bool) -> None:
 TRAIN_RUN = """
 import json, resource, sys, time
 import numpy as np
-from fourtrack.runtime.irregularity import CosineDip
-from fourtrack.runtime.simulation import choose_grid, passage_memory, simulate
-from fourtrack.runtime.track import Track
-from fourtrack.runtime.train import Train, Vehicle
+from fourtrack.runtime.excitation.irregularity import CosineDip
+from fourtrack.runtime.passage.simulation import choose_grid, passage_memory, simulate
+from fourtrack.runtime.track.track import Track
+from fourtrack.runtime.vehicle.train import Train, Vehicle
 cars, spacing, tol, point, method = (int(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3]),
                                      sys.argv[4] == "1", sys.argv[5])
 # a 4-axle wagon: pivots 10 m apart, wheelbase 1.8 m, the pitch inertia of a 15 m body
@@ -231,10 +231,10 @@ grid = choose_grid(train, 80.0, dip, tol)
 estimate = passage_memory(track, train, grid, len(points))
 t = time.perf_counter()
 if method == "dense":
-    import fourtrack.runtime.interaction as I
+    import fourtrack.runtime.passage.interaction as I
     solve = I.contact_response
     I.contact_response = lambda *a, **k: solve(*a, **k, method="dense")
-    import fourtrack.runtime.simulation as S
+    import fourtrack.runtime.passage.simulation as S
     S.contact_response = I.contact_response
 try:
     sim = simulate(track, train, 80.0, dip, tol=tol, points=points)
@@ -345,8 +345,8 @@ def subprocess_time(code: str, repeat: int) -> list[float]:
 
 
 def bench_fig7() -> None:
-    from fourtrack import paper, results
-    from fourtrack.scenario import scenario_from_dict
+    from fourtrack.study import paper, results
+    from fourtrack.study.scenario import scenario_from_dict
 
     text = paper.SCENARIOS[7]
     sc = scenario_from_dict(tomllib.loads(text), source="fig7.toml", text=text)
@@ -365,11 +365,11 @@ def bench_fig7() -> None:
 
 
 def bench_imports() -> None:
-    code = ("import time, sys; t = time.perf_counter(); import fourtrack.runtime.simulation, "
-            "fourtrack.runtime.track; d = time.perf_counter() - t; "
+    code = ("import time, sys; t = time.perf_counter(); import fourtrack.runtime.passage.simulation, "
+            "fourtrack.runtime.track.track; d = time.perf_counter() - t; "
             "assert 'sympy' not in sys.modules; print(d)")
     row("fourtrack-import-runtime", subprocess_time(code, 5), None,
-        note="import fourtrack.runtime.simulation and .track in a new process")
+        note="import fourtrack.runtime.passage.simulation and .track in a new process")
     code = ("import time, sys; t = time.perf_counter(); import fourtrack.cli; "
             "fourtrack.cli.build_parser(); d = time.perf_counter() - t; "
             "assert 'sympy' not in sys.modules; print(d)")
@@ -422,7 +422,7 @@ def bench_deep() -> None:
     stacks; the 4-layer catalog track `slab_track_hbl` on its preset."""
     import tempfile
 
-    from fourtrack.runtime.models import load_track
+    from fourtrack.runtime.catalog.models import load_track
 
     Om = 2 * np.pi * np.linspace(0.0, 2000.0, N_FREQ)
     exe = Path(sys.executable).with_name("fourtrack")
@@ -507,9 +507,9 @@ metrics = ["peak_contact_force", "min_contact_force", "rms_contact_force",
 def sweep_time(text: str, workers: int, folder: Path) -> tuple[float, int, dict]:
     """Wall time of a whole sweep (load, validate, run, assemble) and its peak memory per
     worker process (bytes)."""
-    from fourtrack.sweep_file import load_sweep
-    from fourtrack.sweep_run import run
-    from fourtrack.sweep_store import SweepStore, default_batch
+    from fourtrack.sweeps.file import load_sweep
+    from fourtrack.sweeps.run import run
+    from fourtrack.sweeps.store import SweepStore, default_batch
 
     path = folder / f"sweep-{len(list(folder.iterdir()))}.toml"
     path.write_text(text)
@@ -575,9 +575,9 @@ def bench_rest(quick: bool) -> None:
     """Receptance with all 12 parameter derivatives against the receptance alone (4096
     frequencies, slab track); a 4-parameter fit to 200 frequencies with the exact Jacobian
     and with finite differences; the EN 15461 decay rate."""
-    from fourtrack.runtime.decay import decay_rate
-    from fourtrack.runtime.derivatives import receptance_gradient
-    from fourtrack.runtime.fitting import fit_receptance
+    from fourtrack.runtime.inverse.fitting import fit_receptance
+    from fourtrack.runtime.track.decay import decay_rate
+    from fourtrack.runtime.track.sensitivities import receptance_gradient
 
     track = Track.from_catalog("slab_track", "slab_track_paper")
     Om = 2 * np.pi * np.linspace(0.0, 2000.0, N_FREQ)
@@ -619,10 +619,10 @@ def bench_ground(quick: bool) -> None:
     strip stiffness K_g at 512 frequencies x 64 and x 256 wavenumbers (tabulated) against
     the adaptive quad_vec rule on a few of those points (scaled per point); the moving dead
     load at 10 speeds 20..120 m/s; the whole critical-speed study as the CLI runs it."""
-    from fourtrack import critical_speed
-    from fourtrack.runtime import ground
-    from fourtrack.runtime import track_on_ground as tog
-    from fourtrack.runtime.soil import load_soil
+    from fourtrack.runtime.ground import stiffness as ground
+    from fourtrack.runtime.ground import track_on_ground as tog
+    from fourtrack.runtime.ground.soil import load_soil
+    from fourtrack.study import critical_speed
 
     soil = load_soil("mezher_profile_3")
     W = 2 * np.pi * np.linspace(0.1, 100.0, 512)
@@ -649,8 +649,8 @@ def bench_ground(quick: bool) -> None:
     row("fourtrack-critical-speed-study-profile-3", times, None,
         note=f"48 speeds 1..{st.speed_range[1]:.0f} m/s + refinement: peak "
              f"{st.critical_speeds[0]:.2f} m/s; dispersion {st.dispersion_critical_speed:.2f}")
-    from fourtrack import ground_vibration
-    from fourtrack.scenario import load_scenario
+    from fourtrack.study import ground_vibration
+    from fourtrack.study.scenario import load_scenario
 
     scen = load_scenario(Path(__file__).parent.parent / "examples" / "soft_soil_passage.toml")
     times, res = timed(lambda: ground_vibration.study(scen), 1, warm=False)
@@ -667,7 +667,8 @@ def bench_ground(quick: bool) -> None:
              "mm/s (examples/ground_vibration_dip.toml; target <= 60 s)")
     # its baseline: the dynamic part by the lateral integral (ground.surface_response) at
     # every aligned (k, omega) point it needs, timed on 2000 of them
-    from fourtrack.runtime import ground_dynamic, ground_passage
+    from fourtrack.runtime.ground import dynamic as ground_dynamic
+    from fourtrack.runtime.ground import passage as ground_passage
 
     ys = np.array([p[1] for p in scen.output.ground_points])
     grid = ground_passage.passage_grid(scen.train, 70.0, scen.irregularity)
@@ -682,9 +683,9 @@ def bench_ground(quick: bool) -> None:
     ROWS[-1]["needed"] = needed
     # a passage over a dip on the ground, end to end: the stiffness table, the Green's
     # functions on their adaptive nodes, the contact solve on every FFT frequency
-    from fourtrack import results
-    from fourtrack.runtime.irregularity import CosineDip
-    from fourtrack.runtime.train import Train, Vehicle
+    from fourtrack.runtime.excitation.irregularity import CosineDip
+    from fourtrack.runtime.vehicle.train import Train, Vehicle
+    from fourtrack.study import results
 
     bogie = Train((Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper"),))
     dip = CosineDip(start=10.0, length=2.0, depth=1e-3)

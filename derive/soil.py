@@ -9,7 +9,7 @@ omega^2 u = 0`` exactly when ``nu^2`` is the root :func:`derive_waves` solves fo
 gives the tractions ``tau_xz = mu (du_x/dz + du_z/dx)``, ``sigma_zz = lambda div u + 2 mu
 du_z/dz`` on a horizontal plane.  Each wave's ``(u_x, u_z, tau_xz, sigma_zz)`` over its
 exponential is what the runtime assembles into a layer's (and the half-space's) dynamic
-stiffness (``runtime/ground.py``).
+stiffness (``runtime/ground/stiffness.py``).
 """
 
 from __future__ import annotations

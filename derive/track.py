@@ -280,7 +280,7 @@ class TrackOperators:
         Returns ``(diagonal, scales, supports)``: ``K'_jj`` and ``d_j`` for every layer and the
         impedance ``z_j`` of every support between two layers.  The off-diagonal entries are
         ``K'_{j,j+1} = -z_j d_j`` and ``K'_{j+1,j} = -z_j d_{j+1}``; the runtime assembles the
-        determinant and the cofactors from these (``runtime/stack.py``).  Raises
+        determinant and the cofactors from these (``runtime/track/stack.py``).  Raises
         ``ValueError`` for a track with a run-time foundation impedance, whose ``1/D1`` is
         not rational in ``k``.
         """

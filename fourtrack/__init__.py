@@ -28,22 +28,22 @@ import importlib
 __version__ = "0.1.0"
 
 _API = {
-    "Track": "fourtrack.runtime.track",
-    "Vehicle": "fourtrack.runtime.train",
-    "Train": "fourtrack.runtime.train",
-    "CosineDip": "fourtrack.runtime.irregularity",
-    "Harmonic": "fourtrack.runtime.irregularity",
-    "SampledProfile": "fourtrack.runtime.irregularity",
-    "simulate": "fourtrack.runtime.simulation",
-    "steady_state": "fourtrack.runtime.simulation",
-    "dead_load": "fourtrack.runtime.simulation",
-    "load_scenario": "fourtrack.scenario",
-    "stationary_response": "fourtrack.runtime.random_response",
-    "WheelFlat": "fourtrack.runtime.wheel_irregularity",
-    "PolygonalWheel": "fourtrack.runtime.wheel_irregularity",
-    "hertz_stiffness": "fourtrack.runtime.contact",
-    "receptance_dataset": "fourtrack.results",
-    "contact_force_gradient": "fourtrack.runtime.derivatives",
+    "Track": "fourtrack.runtime.track.track",
+    "Vehicle": "fourtrack.runtime.vehicle.train",
+    "Train": "fourtrack.runtime.vehicle.train",
+    "CosineDip": "fourtrack.runtime.excitation.irregularity",
+    "Harmonic": "fourtrack.runtime.excitation.irregularity",
+    "SampledProfile": "fourtrack.runtime.excitation.irregularity",
+    "simulate": "fourtrack.runtime.passage.simulation",
+    "steady_state": "fourtrack.runtime.passage.simulation",
+    "dead_load": "fourtrack.runtime.passage.simulation",
+    "load_scenario": "fourtrack.study.scenario",
+    "stationary_response": "fourtrack.runtime.passage.stationary",
+    "WheelFlat": "fourtrack.runtime.excitation.wheel",
+    "PolygonalWheel": "fourtrack.runtime.excitation.wheel",
+    "hertz_stiffness": "fourtrack.runtime.vehicle.contact",
+    "receptance_dataset": "fourtrack.study.results",
+    "contact_force_gradient": "fourtrack.runtime.track.sensitivities",
 }
 
 __all__ = [*_API, "run_scenario", "spectrum", "sweep"]
@@ -51,14 +51,14 @@ __all__ = [*_API, "run_scenario", "spectrum", "sweep"]
 
 def spectrum(name: str):
     """A built-in rail profile spectrum: ``"fra_class_1"`` .. ``"german_high"``."""
-    from fourtrack.runtime.spectra import builtin
+    from fourtrack.runtime.excitation.spectra import builtin
 
     return builtin(name)
 
 
 def run_scenario(path_or_scenario):
-    """Run a scenario file (or a loaded :class:`~fourtrack.scenario.Scenario`): a Dataset."""
-    from fourtrack import results, scenario
+    """Run a scenario file (or a loaded :class:`~fourtrack.study.scenario.Scenario`): a Dataset."""
+    from fourtrack.study import results, scenario
 
     sc = (path_or_scenario if isinstance(path_or_scenario, scenario.Scenario)
           else scenario.load_scenario(path_or_scenario))
@@ -66,10 +66,10 @@ def run_scenario(path_or_scenario):
 
 
 def sweep(path_or_sweep, out=None, workers=None, scheduler=None, resume=False, lazy=False):
-    """Run a sweep file (:mod:`fourtrack.sweep_file`): one Dataset over its dimensions.
+    """Run a sweep file (:mod:`fourtrack.sweeps.file`): one Dataset over its dimensions.
 
-    See :func:`fourtrack.sweep_run.run_sweep` for the arguments."""
-    from fourtrack.sweep_run import run_sweep
+    See :func:`fourtrack.sweeps.run.run_sweep` for the arguments."""
+    from fourtrack.sweeps.run import run_sweep
 
     return run_sweep(path_or_sweep, out, workers, scheduler, resume, lazy)
 

@@ -12,7 +12,7 @@ import os
 from importlib import metadata
 from pathlib import Path
 
-from fourtrack.runtime.models import ModelError, cache_dir
+from fourtrack.runtime.catalog.models import ModelError, cache_dir
 
 
 def _version() -> str:

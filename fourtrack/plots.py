@@ -191,9 +191,9 @@ def sweep_figures(ds: xr.Dataset, sweep, folder: Path) -> list[Path]:
     per value of the second, the others at their first value; a scatter against every random
     parameter for a random design), a heat map over the first two dimensions, and for a
     Morris or Saltelli design the sensitivity bars.  The worst wheel (and speed) is shown."""
-    from . import metrics as _metrics
-    from . import sensitivity
-    from .sweep_file import dimension_name
+    from fourtrack.sweeps import metrics as _metrics
+    from fourtrack.sweeps import sensitivity
+    from fourtrack.sweeps.file import dimension_name
 
     folder.mkdir(parents=True, exist_ok=True)
     written = []

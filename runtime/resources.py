@@ -21,7 +21,7 @@ from collections.abc import Mapping
 BASELINE = 60 * 2**20
 GIB = 2**30
 #: The sweep's and the inverse transforms' bounds on their working sets (bytes), mirrored
-#: from :mod:`~fourtrack.runtime.coupling` and :mod:`~fourtrack.runtime.simulation`.
+#: from :mod:`~fourtrack.runtime.passage.coupling` and :mod:`~fourtrack.runtime.passage.simulation`.
 SAVED_BYTES = 128 * 2**20
 TO_TIME_BYTES = 64 * 2**20
 
@@ -79,7 +79,7 @@ def check(what: str, need: float, drivers: Mapping[str, str], advice: str) -> No
 def passage_bytes(n_fft: int, n_out: int, m: int, n_layers: int, n_poles: int,
                   n_vehicle_dofs: int, n_vehicles: int, n_points: int = 0,
                   n_snapshot_values: int = 0) -> float:
-    """Peak bytes of :func:`~fourtrack.runtime.simulation.simulate` on an FFT grid of
+    """Peak bytes of :func:`~fourtrack.runtime.passage.simulation.simulate` on an FFT grid of
     ``n_fft`` samples (``n_out`` returned) for ``m`` wheels.
 
     Frequency domain (complex, 16 bytes): the poles and the residues of every layer (with the
@@ -88,7 +88,7 @@ def passage_bytes(n_fft: int, n_out: int, m: int, n_layers: int, n_poles: int,
     force, wheel, profile and layer histories, every vehicle DOF, the fixed points.  The
     spectra are dropped as they become histories (wheels and DOFs first, then the layers;
     the forces' stay for the field sums), so the peak is the largest of four stages.  The
-    sweep's working set (:data:`~fourtrack.runtime.coupling.SAVED_BYTES`) and the inverse
+    sweep's working set (:data:`~fourtrack.runtime.passage.coupling.SAVED_BYTES`) and the inverse
     transforms' blocks are bounded by their own constants.
     """
     n_freq = n_fft // 2 + 1

@@ -18,12 +18,12 @@ from conftest import small_scenario
 import fourtrack
 from fourtrack.cli import main
 from fourtrack.runtime import checks
-from fourtrack.runtime.interaction import InteractionError
-from fourtrack.runtime.irregularity import IrregularityError
-from fourtrack.runtime.parameters import ParameterError
-from fourtrack.runtime.spectra import SpectrumError
-from fourtrack.runtime.train import TrainError
-from fourtrack.runtime.wheel_irregularity import WheelIrregularityError
+from fourtrack.runtime.catalog.parameters import ParameterError
+from fourtrack.runtime.excitation.irregularity import IrregularityError
+from fourtrack.runtime.excitation.spectra import SpectrumError
+from fourtrack.runtime.excitation.wheel import WheelIrregularityError
+from fourtrack.runtime.passage.interaction import InteractionError
+from fourtrack.runtime.vehicle.train import TrainError
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -229,7 +229,7 @@ def test_other_commands(tmp_path, capsys, monkeypatch, argv, fragments):
 
 
 def test_parameter_file_for_another_model(tmp_path, capsys):
-    text = (ROOT / "runtime" / "presets" / "rail_euler_paper.toml").read_text()
+    text = (ROOT / "runtime" / "catalog" / "presets" / "rail_euler_paper.toml").read_text()
     path = write(tmp_path, text.replace('model = "rail_euler"', 'model = "slab_track"'),
                  "p.toml")
     code, err = run_cli(["receptance", "rail_euler", "--parameters", str(path),
@@ -238,12 +238,12 @@ def test_parameter_file_for_another_model(tmp_path, capsys):
 
 
 def test_internal_errors_are_one_line_with_a_hint(capsys, monkeypatch):
-    import fourtrack.cli as cli
+    from fourtrack.cli import catalog
 
     def broken(args):
         raise RuntimeError("something inside broke\nsecond line")
 
-    monkeypatch.setattr(cli, "_list", broken)
+    monkeypatch.setattr(catalog, "list_catalog", broken)
     code = main(["list"])
     err = capsys.readouterr().err
     assert code == 1 and err.count("\n") == 1

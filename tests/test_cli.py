@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fourtrack import results
-from fourtrack.runtime.simulation import simulate
-from fourtrack.scenario import load_scenario
+from fourtrack.runtime.passage.simulation import simulate
+from fourtrack.study import results
+from fourtrack.study.scenario import load_scenario
 
 # A small study that runs in a few seconds: Euler-Bernoulli rail on pads, quarter car,
 # a 5 m dip; tolerance 1e-4 keeps the grid small.
@@ -202,7 +202,7 @@ def test_list_parameters_names_every_parameter(tmp_path):
 def test_list_names_the_spectra_a_scenario_accepts(tmp_path):
     """Every spectrum ``fourtrack list`` prints is one a scenario's ``[spectrum] name`` takes
     (typed here: the six FRA classes and the two German levels)."""
-    from fourtrack.runtime.spectra import builtin
+    from fourtrack.runtime.excitation.spectra import builtin
 
     proc = fourtrack("list", cwd=tmp_path)
     listed = proc.stdout.split("irregularity spectra")[1].split("\n")[1:]
@@ -263,7 +263,7 @@ def test_paper_reproduces_figures_5_to_7(tmp_path):
 
 
 def test_run_spectrum_json_rms_of_the_profile_is_its_band_variance(tmp_path):
-    from fourtrack.runtime.spectra import builtin
+    from fourtrack.runtime.excitation.spectra import builtin
 
     text = SMALL.format(speed=50.0).split("[irregularity]")[0] + (
         '[spectrum]\nname = "fra_class_6"\nwavelength_range = [2.0, 30.0]\n')
@@ -330,7 +330,7 @@ def test_results_record_every_parameter_value_and_its_origin(tmp_path):
     import xarray as xr
 
     root = Path(__file__).resolve().parents[1]
-    preset = tomllib.loads((root / "runtime" / "presets" / "slab_track_paper.toml").read_text())
+    preset = tomllib.loads((root / "runtime" / "catalog" / "presets" / "slab_track_paper.toml").read_text())
     args = ("receptance", "slab_track", "--parameters", "slab_track_paper",
             "--frequencies", "10,100", "--override", "c_pad=5e4")
     assert fourtrack(*args, "--out", "out", cwd=tmp_path).returncode == 0
@@ -353,7 +353,7 @@ def test_results_record_every_parameter_value_and_its_origin(tmp_path):
 def test_decay_dispersion_fit_commands(tmp_path):
     """The three track-at-rest commands: JSON keys of the interface, and the fit recovers a
     pad stiffness from a receptance file written by ``fourtrack receptance`` itself."""
-    from fourtrack.runtime.track import Track
+    from fourtrack.runtime.track.track import Track
 
     def run(*argv):
         out = subprocess.run([sys.executable, "-m", "fourtrack.cli", *argv],

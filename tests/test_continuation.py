@@ -8,9 +8,9 @@ import pytest
 from test_receptance import ballasted
 
 from fourtrack.generated import registry
-from fourtrack.runtime.models import load_track
-from fourtrack.runtime.receptance import pole_expansion
-from fourtrack.runtime.track import Track
+from fourtrack.runtime.catalog.models import load_track
+from fourtrack.runtime.track.receptance import pole_expansion
+from fourtrack.runtime.track.track import Track
 
 PRESETS = {"rail_euler": "rail_euler_paper", "rail_timoshenko": "rail_timoshenko_paper",
            "slab_track": "slab_track_paper", "ballasted_track": None,

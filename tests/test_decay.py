@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fourtrack.runtime.decay import POSITIONS_BAYS, decay_rate, interval_lengths
-from fourtrack.runtime.dispersion import DB_PER_NEPER, dispersion
-from fourtrack.runtime.track import Track
+from fourtrack.runtime.track.decay import POSITIONS_BAYS, decay_rate, interval_lengths
+from fourtrack.runtime.track.dispersion import DB_PER_NEPER, dispersion
+from fourtrack.runtime.track.track import Track
 
 F = np.array([20.0, 150.0, 400.0, 1000.0, 3000.0])
 

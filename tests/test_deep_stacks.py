@@ -18,9 +18,9 @@ from fourtrack.cli import main
 from fourtrack.derive.declarations import Layer, Support, TrackDeclaration
 from fourtrack.derive.symbols import Omega, v
 from fourtrack.derive.track import derive_track
-from fourtrack.runtime import stack
-from fourtrack.runtime.models import load_track
-from fourtrack.runtime.receptance import pole_expansion
+from fourtrack.runtime.catalog.models import load_track
+from fourtrack.runtime.track import stack
+from fourtrack.runtime.track.receptance import pole_expansion
 
 P = lambda name: sp.Symbol(name, positive=True)  # noqa: E731 - parameter symbols as in derive
 
@@ -237,10 +237,10 @@ def test_mass_layers_run_and_warn_once_with_their_resonances():
     traceback), one LocalResonanceWarning names each layer's sqrt((k_above + k_below) / m)."""
     import warnings
 
-    from fourtrack.runtime.irregularity import CosineDip
-    from fourtrack.runtime.simulation import simulate
-    from fourtrack.runtime.track import LocalResonanceWarning, Track
-    from fourtrack.runtime.train import Train, Vehicle
+    from fourtrack.runtime.excitation.irregularity import CosineDip
+    from fourtrack.runtime.passage.simulation import simulate
+    from fourtrack.runtime.track.track import LocalResonanceWarning, Track
+    from fourtrack.runtime.vehicle.train import Train, Vehicle
 
     p = {"EI_rail": 6.42e6, "GA_rail": 2.5e8, "rhoA_rail": 60.0, "rhoI_rail": 0.24,
          "k_pad": 5.8e8, "c_pad": 4.0e4, "rhoA_sleeper": 233.0,

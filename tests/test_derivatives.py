@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fourtrack.runtime.track import Track
+from fourtrack.runtime.track.track import Track
 
 # the ballasted track (two mass layers) has no preset: the test values of test_receptance
 BALLASTED = {"EI_rail": 6.42e6, "GA_rail": 2.5e8, "rhoA_rail": 60.0, "rhoI_rail": 0.24,
@@ -82,10 +82,10 @@ def test_contact_force_derivatives_match_central_differences_of_simulate():
     fourth-order central differences of simulate (the best of three steps) to 1e-8 of its
     largest value (seen: 5e-12 .. 1.2e-9).  The forces' own accuracy is ~1e-3 at the default
     tolerance; what is checked is the derivative of the same discrete passage."""
-    from fourtrack.runtime.derivatives import contact_force_gradient
-    from fourtrack.runtime.irregularity import CosineDip
-    from fourtrack.runtime.simulation import simulate
-    from fourtrack.runtime.train import Train, Vehicle
+    from fourtrack.runtime.excitation.irregularity import CosineDip
+    from fourtrack.runtime.passage.simulation import simulate
+    from fourtrack.runtime.track.sensitivities import contact_force_gradient
+    from fourtrack.runtime.vehicle.train import Train, Vehicle
 
     model, preset = "slab_track", "slab_track_paper"
     track = Track.from_catalog(model, preset)

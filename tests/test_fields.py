@@ -5,17 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fourtrack.runtime.interaction import contact_response
-from fourtrack.runtime.irregularity import CosineDip, Harmonic
-from fourtrack.runtime.simulation import (
+from fourtrack.runtime.excitation.irregularity import CosineDip, Harmonic
+from fourtrack.runtime.passage.interaction import contact_response
+from fourtrack.runtime.passage.simulation import (
     choose_grid,
     deflection,
     irregularity_spectrum,
     line_deflection,
     steady_state,
 )
-from fourtrack.runtime.track import Track
-from fourtrack.runtime.train import Train, Vehicle
+from fourtrack.runtime.track.track import Track
+from fourtrack.runtime.vehicle.train import Train, Vehicle
 
 
 @pytest.fixture(scope="module")

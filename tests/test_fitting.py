@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fourtrack.runtime.fitting import MeasurementError, fit_receptance, read_receptance_csv
-from fourtrack.runtime.track import Track
+from fourtrack.runtime.inverse.fitting import MeasurementError, fit_receptance, read_receptance_csv
+from fourtrack.runtime.track.track import Track
 
 FREE = ["k_pad", "c_pad", "k_subgrade", "c_subgrade"]
 F = np.geomspace(5.0, 2000.0, 200)
@@ -77,8 +77,8 @@ def test_fit_to_decay_rates_recovers_the_pad(tmp_path):
     """Decay rates of the paper's slab track (EN 15461's sum, its own model) written to a
     file: fitting k_pad and c_pad from a factor 2 away recovers them (1e-6); the exact
     Jacobian of the sum agrees with central differences (1e-6 of its largest value)."""
-    from fourtrack.runtime.decay import BANDS_HZ, decay_sum_gradient
-    from fourtrack.runtime.fitting import fit_decay, read_decay_csv
+    from fourtrack.runtime.inverse.fitting import fit_decay, read_decay_csv
+    from fourtrack.runtime.track.decay import BANDS_HZ, decay_sum_gradient
 
     truth = Track.from_catalog("slab_track", "slab_track_paper")
     p = truth.params

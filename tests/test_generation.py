@@ -50,7 +50,7 @@ def test_runtime_and_generated_do_not_import_sympy_or_jinja2():
     code = (
         "import sys\n"
         "import fourtrack.runtime, fourtrack.generated, fourtrack.generated.registry\n"
-        "import fourtrack.runtime.parameters, fourtrack.runtime.models\n"
+        "import fourtrack.runtime.catalog.parameters, fourtrack.runtime.catalog.models\n"
         "from fourtrack.generated.tracks import slab_track, ballasted_track\n"
         "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('sympy', 'jinja2')\n"
         "             or m.startswith('fourtrack.derive.'))\n"

@@ -9,7 +9,7 @@ import pytest
 import sympy as sp
 
 from fourtrack.runtime.checks import InputValueError
-from fourtrack.runtime.ground import (
+from fourtrack.runtime.ground.stiffness import (
     SoilLayer,
     _fields,
     half_space_stiffness,
@@ -117,7 +117,7 @@ def test_bad_soil_is_refused():
 
 
 def test_soil_files_presets_and_their_alternative_keys(tmp_path):
-    from fourtrack.runtime.soil import SoilError, list_soils, load_soil, soil_from_dict
+    from fourtrack.runtime.ground.soil import SoilError, list_soils, load_soil, soil_from_dict
 
     assert {"mezher_profile_3", "soft_half_space"} <= set(list_soils())
     p3 = load_soil("mezher_profile_3")
@@ -153,8 +153,8 @@ def test_equivalent_stiffness_against_brute_force_quadrature():
     adaptive one within its 1e-6."""
     from scipy import integrate
 
-    from fourtrack.runtime.ground import equivalent_stiffness, equivalent_stiffness_quad
-    from fourtrack.runtime.soil import load_soil
+    from fourtrack.runtime.ground.soil import load_soil
+    from fourtrack.runtime.ground.stiffness import equivalent_stiffness, equivalent_stiffness_quad
 
     prof = load_soil("mezher_profile_3").layers
     k = np.array([0.05, 2.0, 12.0])
@@ -212,8 +212,8 @@ def test_layer_matrices_are_reciprocal_and_the_ground_passive():
     the ground takes power, never gives it: ``Im H_zz <= 0`` for ``omega > 0`` (a stiffness
     ``k + i omega c`` has ``Im > 0``), zero for an undamped soil where every wave is evanescent
     (``kappa`` above the slowest shear wave's)."""
-    from fourtrack.runtime.ground import layer_stiffness
-    from fourtrack.runtime.soil import load_soil
+    from fourtrack.runtime.ground.soil import load_soil
+    from fourtrack.runtime.ground.stiffness import layer_stiffness
 
     D = np.diag([-1.0, 1.0, -1.0, 1.0])
     layer = SoilLayer(2.0, 40e6, 0.3, 2000.0, 0.03)
@@ -230,7 +230,7 @@ def test_layer_matrices_are_reciprocal_and_the_ground_passive():
     w = 2 * np.pi * np.array([1.0, 10.0, 60.0])[:, None]
     H = surface_flexibility(prof, kappa, w)
     assert np.all(H.imag <= 0) and np.all(H.imag[:, :] < 0)
-    from fourtrack.runtime.ground import _undamped
+    from fourtrack.runtime.ground.stiffness import _undamped
 
     Hu = surface_flexibility(_undamped(prof), kappa, w)
     evanescent = kappa > w / min(layer.shear_wave_speed for layer in prof)
@@ -244,7 +244,7 @@ def test_static_strip_stiffness_is_boussinesqs():
     like ``1 / log(1 / k)`` (a line load on a half-space has no finite deflection)."""
     from scipy import integrate
 
-    from fourtrack.runtime.ground import equivalent_stiffness
+    from fourtrack.runtime.ground.stiffness import equivalent_stiffness
 
     layer = SoilLayer(np.inf, 40e6, 0.35, 2000.0, 0.05)
     b = 1.5
@@ -272,8 +272,8 @@ def test_fundamental_mode():
     profile 3: from the half-space's Rayleigh speed at low frequency to the top layer's at
     high, and at 63.0056 rad/s the 78.2246 m/s of TrainCritSpeed's soil curve (the fast delta
     matrix method of Buchen & Ben-Hador, an independent method) within 0.1 %."""
-    from fourtrack.runtime.ground import fundamental_mode
-    from fourtrack.runtime.soil import load_soil
+    from fourtrack.runtime.ground.soil import load_soil
+    from fourtrack.runtime.ground.stiffness import fundamental_mode
 
     c = fundamental_mode([SOIL], np.array([1.0, 30.0, 500.0]))
     np.testing.assert_allclose(c, SOIL.rayleigh_wave_speed(), rtol=1e-9)
@@ -291,7 +291,7 @@ def test_static_surface_response_is_boussinesqs_line_load():
     2e-8; without the closed-form tail beyond ``CROSS_EXTENT / b`` it was 5e-4)."""
     from scipy import integrate, special
 
-    from fourtrack.runtime.ground import surface_response
+    from fourtrack.runtime.ground.stiffness import surface_response
 
     layer = SoilLayer(np.inf, 40e6, 0.35, 2000.0, 0.05)
     b, k, y = 0.5, np.array([0.05, 0.5, 2.0]), np.array([0.3, 2.0, 10.0, 30.0])
@@ -318,8 +318,8 @@ def test_moving_strip_load_on_a_half_space_against_lambs_solution():
     seen 8e-6 at 50 m/s, 1e-3 at 120 m/s)."""
     from scipy import integrate, special
 
-    from fourtrack.runtime import track_on_ground as tog
-    from fourtrack.runtime.ground import FlexibilityTable, surface_response
+    from fourtrack.runtime.ground import track_on_ground as tog
+    from fourtrack.runtime.ground.stiffness import FlexibilityTable, surface_response
 
     layer = SoilLayer(np.inf, 40e6, 0.35, 2000.0, 0.05)
     b, y, Y = 0.5, 5.0, 80.0

@@ -8,12 +8,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fourtrack.runtime import ground, ground_dynamic, ground_green, ground_passage
-from fourtrack.runtime import track_on_ground as tog
-from fourtrack.runtime.irregularity import CosineDip
-from fourtrack.runtime.soil import load_soil
-from fourtrack.runtime.track import Track
-from fourtrack.runtime.train import Train, Vehicle
+from fourtrack.runtime.excitation.irregularity import CosineDip
+from fourtrack.runtime.ground import dynamic as ground_dynamic
+from fourtrack.runtime.ground import green as ground_green
+from fourtrack.runtime.ground import passage as ground_passage
+from fourtrack.runtime.ground import stiffness as ground
+from fourtrack.runtime.ground import track_on_ground as tog
+from fourtrack.runtime.ground.soil import load_soil
+from fourtrack.runtime.track.track import Track
+from fourtrack.runtime.vehicle.train import Train, Vehicle
 
 POINTS = np.array([[10.0, 10.0], [-5.0, 20.0], [10.0, 50.0]])
 

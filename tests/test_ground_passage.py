@@ -10,13 +10,15 @@ import json
 import numpy as np
 import pytest
 
-from fourtrack.runtime import ground, ground_passage, simulation
-from fourtrack.runtime import track_on_ground as tog
-from fourtrack.runtime.irregularity import CosineDip
+from fourtrack.runtime.excitation.irregularity import CosineDip
+from fourtrack.runtime.ground import passage as ground_passage
+from fourtrack.runtime.ground import stiffness as ground
+from fourtrack.runtime.ground import track_on_ground as tog
+from fourtrack.runtime.ground.soil import load_soil
+from fourtrack.runtime.passage import simulation
 from fourtrack.runtime.resources import ResourceError
-from fourtrack.runtime.soil import load_soil
-from fourtrack.runtime.track import Track
-from fourtrack.runtime.train import Train, Vehicle
+from fourtrack.runtime.track.track import Track
+from fourtrack.runtime.vehicle.train import Train, Vehicle
 
 
 @pytest.fixture(scope="module")
@@ -163,7 +165,7 @@ def test_steady_state_on_a_kelvin_voigt_foundation_is_the_residue_methods(bogie)
     """The harmonic profile's steady state, the ground replaced by ``rail_euler``'s
     Kelvin–Voigt foundation, against :func:`simulation.steady_state` (residues): forces,
     wheels, rail and dead load within 1e-7 (one frequency: the quadrature's own error)."""
-    from fourtrack.runtime.irregularity import Harmonic
+    from fourtrack.runtime.excitation.irregularity import Harmonic
 
     kv = Track.from_catalog("rail_euler", "rail_euler_paper")
     p = kv.params
@@ -292,8 +294,8 @@ def test_snapshots_on_a_soil_are_the_layers_under_the_wheels(mezher, bogie):
     (DIP, "[output]\nground_points = [[0.0, 10.0]]", "ground points"),
 ])
 def test_a_soil_study_refuses_what_it_does_not_compute(tmp_path, irregularity, output, named):
-    from fourtrack.scenario import load_scenario
-    from fourtrack.study import plan_passages
+    from fourtrack.study.plan import plan_passages
+    from fourtrack.study.scenario import load_scenario
 
     path = tmp_path / "s.toml"
     path.write_text(DIP_ON_SOIL.format(irregularity=irregularity, output=output))
@@ -306,9 +308,9 @@ def test_ground_vibration_of_a_dip_passage(tmp_path, capsys):
     included; the ground 8 m out is still (to 2e-3 of its peak) until the leading wheel
     reaches the dip and the fastest wave has crossed; the contact force exceeds the static
     load.  Refused: points on the strip, a harmonic profile, wheel irregularities."""
-    from fourtrack import ground_vibration
     from fourtrack.cli import main
-    from fourtrack.scenario import load_scenario
+    from fourtrack.study import ground_vibration
+    from fourtrack.study.scenario import load_scenario
 
     path = tmp_path / "s.toml"
     path.write_text(DIP_ON_SOIL.format(irregularity=DIP,
@@ -343,11 +345,11 @@ def test_ground_vibration_of_a_dip_passage(tmp_path, capsys):
 
 MEASURE = """
 import json, resource
-from fourtrack.runtime import ground_passage, track_on_ground
-from fourtrack.runtime.irregularity import CosineDip
-from fourtrack.runtime.soil import load_soil
-from fourtrack.runtime.track import Track
-from fourtrack.runtime.train import Train, Vehicle
+from fourtrack.runtime.ground import passage as ground_passage, track_on_ground
+from fourtrack.runtime.excitation.irregularity import CosineDip
+from fourtrack.runtime.ground.soil import load_soil
+from fourtrack.runtime.track.track import Track
+from fourtrack.runtime.vehicle.train import Train, Vehicle
 tg = track_on_ground.TrackOnGround(
     Track.from_catalog("ballasted_track_ground", "ballasted_track_ground_mezher"),
     load_soil("mezher_profile_3"), 3.0)
@@ -373,8 +375,8 @@ def test_memory_estimate_of_a_passage_on_the_ground():
 
 
 def test_sweep_metrics_that_need_poles_are_refused_on_a_soil(tmp_path):
-    from fourtrack import metrics
-    from fourtrack.scenario import load_scenario
+    from fourtrack.study.scenario import load_scenario
+    from fourtrack.sweeps import metrics
 
     path = tmp_path / "s.toml"
     path.write_text(DIP_ON_SOIL.format(irregularity=DIP, output=""))

@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 
-from fourtrack.runtime.vibration_levels import KB_CORNER, kb_f, third_octave_levels
+from fourtrack.runtime.ground.levels import KB_CORNER, kb_f, third_octave_levels
 
 
 def test_levels_and_kb_f_of_a_sine():
@@ -47,9 +47,9 @@ def test_ground_histories_velocity_is_the_time_derivative():
     ``-v du/dxi`` in the wavenumber domain) equals the displacement's fourth-order difference
     at 1 ms (to 5e-4 of its peak; seen 2.7e-4), at the centre line and 8 m out;
     two wheels give the sum of the two wheels alone (superposition)."""
-    from fourtrack.runtime import track_on_ground as tog
-    from fourtrack.runtime.soil import load_soil
-    from fourtrack.runtime.track import Track
+    from fourtrack.runtime.ground import track_on_ground as tog
+    from fourtrack.runtime.ground.soil import load_soil
+    from fourtrack.runtime.track.track import Track
 
     track = Track.from_catalog("ballasted_track_ground", "ballasted_track_ground_mezher")
     tg = tog.TrackOnGround(track, load_soil("mezher_profile_3"), 3.0)
@@ -88,7 +88,7 @@ SOIL = '[soil]\nparameters = "soft_half_space"\ncontact_width = 3.0\n'
 
 
 def test_scenario_soil_keys_are_validated(tmp_path):
-    from fourtrack.scenario import ScenarioError, load_scenario
+    from fourtrack.study.scenario import ScenarioError, load_scenario
 
     def load(text):
         p = tmp_path / "s.toml"
@@ -112,8 +112,8 @@ def test_scenario_soil_keys_are_validated(tmp_path):
     with pytest.raises(ScenarioError, match="ground_points"):
         load(SCENARIO.format(soil=SOIL).replace("[[0.0, 5.0]]", "[[0.0]]"))
     # a passage over an irregularity on a soil is refused by run, with what to use instead
-    from fourtrack.runtime.track_on_ground import GroundError
-    from fourtrack.study import plan_passages
+    from fourtrack.runtime.ground.track_on_ground import GroundError
+    from fourtrack.study.plan import plan_passages
 
     with pytest.raises(GroundError, match="ground-vibration"):
         plan_passages(s)

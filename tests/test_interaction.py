@@ -5,11 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fourtrack.runtime.interaction import InteractionError, contact_response
-from fourtrack.runtime.irregularity import CosineDip
-from fourtrack.runtime.simulation import DEFAULT_TOL, WindowError, choose_grid, dead_load, simulate
-from fourtrack.runtime.track import Track
-from fourtrack.runtime.train import Train, Vehicle
+from fourtrack.runtime.excitation.irregularity import CosineDip
+from fourtrack.runtime.passage.interaction import InteractionError, contact_response
+from fourtrack.runtime.passage.simulation import (
+    DEFAULT_TOL,
+    WindowError,
+    choose_grid,
+    dead_load,
+    simulate,
+)
+from fourtrack.runtime.track.track import Track
+from fourtrack.runtime.vehicle.train import Train, Vehicle
 
 V = 80.0
 
@@ -164,7 +170,7 @@ def test_bad_inputs(slab):
 
 
 def test_critical_speed_warning(slab):
-    from fourtrack.runtime.track import CriticalSpeedWarning
+    from fourtrack.runtime.track.track import CriticalSpeedWarning
 
     train = Train((one("quarter_car_3dof", "quarter_car_3dof_paper"),))
     vc = slab.critical_speeds()[0]
@@ -223,7 +229,7 @@ def test_exponential_window_equals_plain_window(slab, vehicle, dip, widen):
     has a wide band already: 5e-7).  So that band is four times the default: what is
     compared is the windows' wrap-around, not the band's truncation (tested in
     ``tests/test_trains.py``)."""
-    from fourtrack.runtime.simulation import next_fast_len
+    from fourtrack.runtime.passage.simulation import next_fast_len
 
     tol = 1e-5
     train = Train((one(vehicle, f"{vehicle}_paper"),))
@@ -268,7 +274,7 @@ def test_exponential_window_needs_no_suspension_damping(slab):
     ("bogie_5dof", "car_10dof", "quarter_car_3dof"),  # unequal blocks: one product each
 ])
 def test_block_products_equal_the_dense_impedance(models):
-    from fourtrack.runtime.interaction import times_blocks, vehicle_forces
+    from fourtrack.runtime.passage.interaction import times_blocks, vehicle_forces
 
     presets = {"car_10dof": "car_10dof_paper_table3"}
     vehicles, position = [], 0.0

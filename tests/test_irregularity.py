@@ -6,7 +6,12 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from fourtrack.runtime.irregularity import CosineDip, Harmonic, IrregularityError, SampledProfile
+from fourtrack.runtime.excitation.irregularity import (
+    CosineDip,
+    Harmonic,
+    IrregularityError,
+    SampledProfile,
+)
 
 
 def test_cosine_dip_transform_by_quadrature():

@@ -71,7 +71,7 @@ def test_schemas_are_valid_json_schema():
 def test_sweep_output_matches_the_schema(tmp_path, capsys):
     """Axes, a zip group and a Morris design: the JSON validates, every metric name of the
     package is in the schema, and a failed point's null is allowed."""
-    from fourtrack import metrics
+    from fourtrack.sweeps import metrics
 
     base = small_scenario("speed = 60.0", DIP, "")
     tables = "\n".join(
@@ -100,7 +100,7 @@ def test_critical_speed_output_matches_the_schema(tmp_path, capsys):
     """On its own foundation (a Winkler track) and on a soil (a beam on the ground, a
     parameter file of the user's, a narrowed speed range): the interface's keys, validated;
     and the soil's two Rayleigh speeds equal the layers' own."""
-    from fourtrack.runtime.soil import load_soil
+    from fourtrack.runtime.ground.soil import load_soil
 
     doc = output(["critical-speed", "rail_euler", "--parameters", "rail_euler_paper",
                   "--format", "json"], capsys)

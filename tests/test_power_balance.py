@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from fourtrack.runtime import stack
-from fourtrack.runtime.interaction import contact_response
-from fourtrack.runtime.irregularity import Harmonic
-from fourtrack.runtime.receptance import PoleExpansion
-from fourtrack.runtime.track import Track
-from fourtrack.runtime.train import Train, Vehicle
+from fourtrack.runtime.excitation.irregularity import Harmonic
+from fourtrack.runtime.passage.interaction import contact_response
+from fourtrack.runtime.track import stack
+from fourtrack.runtime.track.receptance import PoleExpansion
+from fourtrack.runtime.track.track import Track
+from fourtrack.runtime.vehicle.train import Train, Vehicle
 
 
 def track_dissipation(track, N, positions, Omega, v):

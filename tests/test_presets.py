@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from fourtrack.runtime.parameters import load_parameter_set
+from fourtrack.runtime.catalog.parameters import load_parameter_set
 
 # Table 1: slab track (half), upper beam 1 = rail, lower beam 2 = slab
 E1, GA_Q1, rho1, A1, I1 = 2.10e11, 2.62e8, 7800.0, 7.69e-3, 3.05e-5

@@ -6,10 +6,10 @@ import mpmath as mp
 import numpy as np
 import pytest
 
-from fourtrack.runtime import stack
-from fourtrack.runtime.quadrature import greens_function_quad
-from fourtrack.runtime.receptance import TrackIntegralError
-from fourtrack.runtime.track import Track
+from fourtrack.runtime.track import stack
+from fourtrack.runtime.track.quadrature import greens_function_quad
+from fourtrack.runtime.track.receptance import TrackIntegralError
+from fourtrack.runtime.track.track import Track
 
 PRESET = {"rail_euler": "rail_euler_paper", "rail_timoshenko": "rail_timoshenko_paper",
           "slab_track": "slab_track_paper"}

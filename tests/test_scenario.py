@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fourtrack import results
-from fourtrack.runtime.irregularity import CosineDip, Harmonic, SampledProfile
-from fourtrack.scenario import ScenarioError, load_scenario
+from fourtrack.runtime.excitation.irregularity import CosineDip, Harmonic, SampledProfile
+from fourtrack.study import results
+from fourtrack.study.scenario import ScenarioError, load_scenario
 
 BASE = """\
 [track]
@@ -84,8 +84,8 @@ HERTZ = BASE.replace('model = "bogie_5dof"\nparameters = "bogie_5dof_paper"',
 
 
 def test_spectrum_wheel_irregularity_and_hertz_scenarios(tmp_path):
-    from fourtrack.runtime.contact import hertz_stiffness
-    from fourtrack.runtime.wheel_irregularity import WheelFlat
+    from fourtrack.runtime.excitation.wheel import WheelFlat
+    from fourtrack.runtime.vehicle.contact import hertz_stiffness
 
     sc = load_scenario(write(tmp_path, SPECTRUM))
     assert sc.spectrum.name == "german_low" and not sc.passage
@@ -195,7 +195,7 @@ def test_declaration_file_as_model(tmp_path):
 
 
 def test_common_time_refuses_bad_window_before_solving(tmp_path):
-    from fourtrack.runtime.simulation import WindowError
+    from fourtrack.runtime.passage.simulation import WindowError
 
     sc = load_scenario(write(tmp_path, BASE + "time_range = [0.0, 0.2]\n"))
     with pytest.raises(WindowError, match="t_start = 0 s is after the leading wheel"):
@@ -213,8 +213,8 @@ def test_output_window_is_the_passage(tmp_path):
 
 
 def test_paper_scenarios_are_valid():
-    from fourtrack import paper
-    from fourtrack.scenario import scenario_from_dict
+    from fourtrack.study import paper
+    from fourtrack.study.scenario import scenario_from_dict
 
     for fig, text in paper.SCENARIOS.items():
         sc = scenario_from_dict(tomllib.loads(text), source=f"fig{fig}.toml")
@@ -224,9 +224,9 @@ def test_paper_scenarios_are_valid():
 def test_a_planned_study_chooses_no_grid_again(tmp_path, monkeypatch):
     """The study planner fixes every speed's grid (one common time axis) and the run uses
     them as planned: no grid is chosen while the study computes."""
-    import fourtrack.runtime.simulation as sim_module
-    import fourtrack.runtime.window as window_module
-    from fourtrack import study
+    import fourtrack.runtime.passage.simulation as sim_module
+    import fourtrack.runtime.passage.window as window_module
+    from fourtrack.study import plan as study
 
     text = BASE.replace("speed = 80.0", "speeds = [40.0, 80.0]")
     sc = load_scenario(write(tmp_path, text))
@@ -264,7 +264,7 @@ def test_a_planned_study_chooses_no_grid_again(tmp_path, monkeypatch):
 def test_every_example_file_is_valid(path):
     """Each shipped example passes the reader that its command uses (scenario or sweep),
     which validates everything before any computation."""
-    from fourtrack.sweep_file import load_sweep
+    from fourtrack.sweeps.file import load_sweep
 
     data = tomllib.loads(path.read_text())
     (load_sweep if "base" in data else load_scenario)(path)

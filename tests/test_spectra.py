@@ -8,19 +8,19 @@ import numpy as np
 import pytest
 from scipy import integrate, signal
 
-from fourtrack.runtime import spectra as S
-from fourtrack.runtime.contact import hertz_stiffness
-from fourtrack.runtime.irregularity import CosineDip
-from fourtrack.runtime.random_response import stationary_response
-from fourtrack.runtime.simulation import ContactLossWarning, simulate
-from fourtrack.runtime.track import Track
-from fourtrack.runtime.train import Train, Vehicle
-from fourtrack.runtime.wheel_irregularity import (
+from fourtrack.runtime.excitation import spectra as S
+from fourtrack.runtime.excitation.irregularity import CosineDip
+from fourtrack.runtime.excitation.wheel import (
     PolygonalWheel,
     WheelFlat,
     WheelIrregularityError,
     periodic_response,
 )
+from fourtrack.runtime.passage.simulation import ContactLossWarning, simulate
+from fourtrack.runtime.passage.stationary import stationary_response
+from fourtrack.runtime.track.track import Track
+from fourtrack.runtime.vehicle.contact import hertz_stiffness
+from fourtrack.runtime.vehicle.train import Train, Vehicle
 
 BUILTINS = [f"fra_class_{c}" for c in range(1, 7)] + ["german_low", "german_high"]
 
@@ -189,8 +189,8 @@ def test_polygon_on_a_quarter_car_equals_the_rail_harmonic():
     """A single wheel cannot tell a polygon of order n from a rail profile of wavelength
     C / n with the same amplitude and phase: the two routes (wheel excitation without delays,
     ``periodic_response``; rail irregularity, ``steady_state``) give the same forces."""
-    from fourtrack.runtime.irregularity import Harmonic
-    from fourtrack.runtime.simulation import steady_state
+    from fourtrack.runtime.excitation.irregularity import Harmonic
+    from fourtrack.runtime.passage.simulation import steady_state
 
     track = Track.from_catalog("slab_track", "slab_track_paper")
     train = Train((Vehicle.from_catalog("quarter_car_3dof", "quarter_car_3dof_paper"),))
@@ -208,8 +208,8 @@ def test_polygon_on_a_quarter_car_equals_the_rail_harmonic():
 def test_flat_on_a_quarter_car_equals_its_periodic_rail_profile():
     """The flat's periodic steady state equals the sum, harmonic by harmonic, of the steady
     states of the rail profile with the flat's Fourier series (wavelengths C / m)."""
-    from fourtrack.runtime.irregularity import Harmonic
-    from fourtrack.runtime.simulation import steady_state
+    from fourtrack.runtime.excitation.irregularity import Harmonic
+    from fourtrack.runtime.passage.simulation import steady_state
 
     track = Track.from_catalog("slab_track", "slab_track_paper")
     train = Train((Vehicle.from_catalog("quarter_car_3dof", "quarter_car_3dof_paper"),))
@@ -253,7 +253,7 @@ def test_wheel_flat_adds_to_a_rail_dip():
     x = np.linspace(-5.0, 5.0, 41)
     kw = dict(tol=1e-4, points=[0.5], snapshot_times=[0.01], snapshot_x=x)
     base = simulate(track, train, 80.0, dip, **kw)
-    from fourtrack.runtime.simulation import ContactLossWarning
+    from fourtrack.runtime.passage.simulation import ContactLossWarning
 
     # a 40 mm flat at 80 m/s would lift the wheel: the warning says so
     with pytest.warns(ContactLossWarning, match="wheel 1: down to"):
@@ -310,7 +310,7 @@ def test_rms_error_estimate_bounds_the_error_of_coarser_grids():
 
 # the realisation starts and ends abruptly (a step of about a millimetre in the rail): the
 # wheel would lift there, and says so; the comparison is made far from both ends
-@pytest.mark.filterwarnings("ignore::fourtrack.runtime.simulation.ContactLossWarning")
+@pytest.mark.filterwarnings("ignore::fourtrack.runtime.passage.simulation.ContactLossWarning")
 def test_one_realisation_through_the_transfer_functions_equals_its_passage():
     """Deterministic check of the stationary route: a realisation is a finite Fourier series
     ``dw = Re sum_j c_j exp(i kappa_j x)``; its steady state through the transfer functions,
@@ -318,7 +318,7 @@ def test_one_realisation_through_the_transfer_functions_equals_its_passage():
     the sampled realisation once the start transient has died out (the car body's, 7 s),
     to 1e-3 of the peak (7.3e-4 seen; the samples' linear interpolation differs from the series by
     about (kappa dx)^2 / 12 = 3e-4 at the shortest wavelength)."""
-    from fourtrack.runtime.random_response import transfer_functions
+    from fourtrack.runtime.passage.stationary import transfer_functions
 
     track = Track.from_catalog("rail_euler", "rail_euler_paper")
     train = Train((Vehicle.from_catalog("quarter_car_3dof", "quarter_car_3dof_paper"),))

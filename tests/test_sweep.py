@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from fourtrack import results
-from fourtrack.scenario import load_scenario
-from fourtrack.sensitivity import morris, sobol
-from fourtrack.sweep_file import RandomDesign, RandomParameter, SweepError, load_sweep
-from fourtrack.sweep_run import run_sweep
+from fourtrack.study import results
+from fourtrack.study.scenario import load_scenario
+from fourtrack.sweeps.file import RandomDesign, RandomParameter, SweepError, load_sweep
+from fourtrack.sweeps.run import run_sweep
+from fourtrack.sweeps.sensitivity import morris, sobol
 
 BASE = """
 [base.track]

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from fourtrack.runtime.irregularity import CosineDip
-from fourtrack.runtime.simulation import simulate
-from fourtrack.runtime.track import Track
-from fourtrack.runtime.train import Train, Vehicle
+from fourtrack.runtime.excitation.irregularity import CosineDip
+from fourtrack.runtime.passage.simulation import simulate
+from fourtrack.runtime.track.track import Track
+from fourtrack.runtime.vehicle.train import Train, Vehicle
 
 V = 80.0
 

@@ -10,8 +10,8 @@ from fourtrack.derive.declarations import load_track
 from fourtrack.derive.generate import CATALOG
 from fourtrack.derive.symbols import k, omega
 from fourtrack.derive.track import derive_track, foundation
-from fourtrack.runtime import stack
-from fourtrack.runtime.models import load_track as load_track_module
+from fourtrack.runtime.catalog.models import load_track as load_track_module
+from fourtrack.runtime.track import stack
 
 CATALOG_TRACKS = sorted(p.stem for p in (CATALOG / "tracks").glob("*.toml"))
 

@@ -10,10 +10,10 @@ import pytest
 from scipy import integrate
 from test_ground import _lamb
 
-from fourtrack.runtime import track_on_ground as tog
-from fourtrack.runtime.ground import SoilLayer
-from fourtrack.runtime.soil import SoilProfile, load_soil
-from fourtrack.runtime.track import Track
+from fourtrack.runtime.ground import track_on_ground as tog
+from fourtrack.runtime.ground.soil import SoilProfile, load_soil
+from fourtrack.runtime.ground.stiffness import SoilLayer
+from fourtrack.runtime.track.track import Track
 
 
 @pytest.fixture(scope="module")

@@ -12,11 +12,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fourtrack.runtime.interaction import contact_response
-from fourtrack.runtime.irregularity import CosineDip
-from fourtrack.runtime.simulation import DEFAULT_TOL, simulate
-from fourtrack.runtime.track import Track
-from fourtrack.runtime.train import Train, Vehicle
+from fourtrack.runtime.excitation.irregularity import CosineDip
+from fourtrack.runtime.passage.interaction import contact_response
+from fourtrack.runtime.passage.simulation import DEFAULT_TOL, simulate
+from fourtrack.runtime.track.track import Track
+from fourtrack.runtime.vehicle.train import Train, Vehicle
 
 V = 80.0
 ROOT = Path(__file__).resolve().parents[1]
@@ -56,8 +56,8 @@ def test_sweep_equals_dense_solve(model, preset, shift):
 
 
 def test_sweep_chunks_do_not_change_the_result():
-    from fourtrack.runtime import coupling
-    from fourtrack.runtime.interaction import excitation
+    from fourtrack.runtime.passage import coupling
+    from fourtrack.runtime.passage.interaction import excitation
 
     track = Track.from_catalog("slab_track", "slab_track_paper")
     train = mixed_train()
@@ -75,7 +75,7 @@ def test_sweep_chunks_do_not_change_the_result():
 def at_times(sim, t: np.ndarray, track, train, dip) -> tuple[np.ndarray, np.ndarray]:
     """Contact force and rail under the wheels of ``sim`` at arbitrary times ``t``: the
     trigonometric interpolant that the inverse FFT samples, written out as a direct sum."""
-    from fourtrack.runtime.simulation import irregularity_spectrum
+    from fourtrack.runtime.passage.simulation import irregularity_spectrum
 
     g = sim.grid
     r = contact_response(track, train, V, g.Omega, irregularity_spectrum(dip, g.Omega, V))
@@ -95,7 +95,7 @@ def at_times(sim, t: np.ndarray, track, train, dip) -> tuple[np.ndarray, np.ndar
 
 
 def test_default_tolerance_delivers_the_stated_accuracy():
-    """The accuracy stated in ``runtime/simulation.py`` at the default tolerance: the bogie
+    """The accuracy stated in ``runtime/passage/simulation.py`` at the default tolerance: the bogie
     over a 2 m dip, against the same passage at tol = 1e-6 (itself within 1.1e-4 of the
     force's peak), compared at the default grid's own samples."""
     track = Track.from_catalog("slab_track", "slab_track_paper")
@@ -126,7 +126,11 @@ def test_period_shortened_by_the_vehicles_own_decay():
     on a far faster decay is seen."""
     from dataclasses import replace
 
-    from fourtrack.runtime.simulation import choose_grid, irregularity_spectrum, next_fast_len
+    from fourtrack.runtime.passage.simulation import (
+        choose_grid,
+        irregularity_spectrum,
+        next_fast_len,
+    )
 
     track = Track.from_catalog("slab_track", "slab_track_paper")
     train = Train(tuple(Vehicle.from_catalog("car_10dof", "car_10dof_paper_table3", 26.4 * i)
@@ -151,10 +155,10 @@ def test_period_shortened_by_the_vehicles_own_decay():
 
 MEASURE = textwrap.dedent("""
     import json, resource, sys
-    from fourtrack.runtime.irregularity import CosineDip
-    from fourtrack.runtime.simulation import choose_grid, passage_memory, simulate
-    from fourtrack.runtime.track import Track
-    from fourtrack.runtime.train import Train, Vehicle
+    from fourtrack.runtime.excitation.irregularity import CosineDip
+    from fourtrack.runtime.passage.simulation import choose_grid, passage_memory, simulate
+    from fourtrack.runtime.track.track import Track
+    from fourtrack.runtime.vehicle.train import Train, Vehicle
     cars, tol = int(sys.argv[1]), float(sys.argv[2])
     track = Track.from_catalog("slab_track", "slab_track_paper")
     train = Train(tuple(Vehicle.from_catalog("car_10dof", "car_10dof_paper_table3", 26.4 * i)
@@ -216,7 +220,7 @@ def test_track_and_vehicle_equations_hold_for_a_train():
     vehicles (the sweep carries the coupling between them) is the sum of all contact forces times the Green's function computed by the second
     method (adaptive quadrature, no poles), and every vehicle's DOFs satisfy its own
     equations of motion, ``Z(Omega) u = [0; -N]``."""
-    from fourtrack.runtime.quadrature import greens_function_quad
+    from fourtrack.runtime.track.quadrature import greens_function_quad
 
     track = Track.from_catalog("slab_track", "slab_track_paper")
     train = Train((Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper"),
@@ -242,7 +246,7 @@ def test_track_and_vehicle_equations_hold_for_a_train():
 def test_small_solves_pivot():
     """The sweep's vectorised small solves against LAPACK, on matrices that need row swaps
     (zeros on the diagonal) and on random ones."""
-    from fourtrack.runtime.coupling import _lin_solve, _mm
+    from fourtrack.runtime.passage.coupling import _lin_solve, _mm
 
     rng = np.random.default_rng(1)
     M = rng.normal(size=(64, 5, 5)) + 1j * rng.normal(size=(64, 5, 5))

@@ -12,7 +12,7 @@ from fourtrack.derive.declarations import (
     load_track,
     track_from_dict,
 )
-from fourtrack.runtime.parameters import (
+from fourtrack.runtime.catalog.parameters import (
     ParameterError,
     load_parameter_set,
     parameter_set_from_dict,

@@ -11,8 +11,8 @@ from fourtrack.derive.generate import CATALOG
 from fourtrack.derive.symbols import Omega
 from fourtrack.derive.vehicle import derive_vehicle
 from fourtrack.derive.vehicle_declarations import vehicle_from_dict
-from fourtrack.runtime.models import load_vehicle
-from fourtrack.runtime.parameters import ParameterError, load_parameter_set
+from fourtrack.runtime.catalog.models import load_vehicle
+from fourtrack.runtime.catalog.parameters import ParameterError, load_parameter_set
 
 PRESETS = {"quarter_car_3dof": "quarter_car_3dof_paper", "bogie_5dof": "bogie_5dof_paper",
            "car_10dof": "car_10dof_paper_table3"}

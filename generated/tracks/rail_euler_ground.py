@@ -12,7 +12,7 @@ Supports, under each layer: ground (impedance).
 The stack ``K'(k, omega) w = d_1 p e_1`` is tridiagonal: ``K'_jj`` (the diagonal), the
 Timoshenko denominators ``d_j`` and the support impedances ``z_j`` give the off-diagonal
 entries ``K'_{j,j+1} = -z_j d_j`` and ``K'_{j+1,j} = -z_j d_{j+1}``.  This module gives those
-pieces; ``fourtrack.runtime.stack`` assembles ``D1``, the layer ratios and the moving-frame
+pieces; ``fourtrack.runtime.track.stack`` assembles ``D1``, the layer ratios and the moving-frame
 polynomials from them.  All functions take numpy arrays that broadcast against each other:
 ``k`` in rad/m, ``omega`` and ``Omega`` in rad/s, ``v`` in m/s, and ``params`` a mapping of
 the names in ``PARAMETERS`` to floats (SI units).  Transform kernel ``exp(-i k x - i omega t)``;

@@ -1,0 +1,44 @@
+"""``fourtrack sweep``: parameter studies, in this process or on Dask."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from fourtrack.cli.common import InputError, progress
+
+
+def sweep(args: argparse.Namespace) -> int:
+    from fourtrack.study import datasets
+    from fourtrack.sweeps import file as sweep_file
+    from fourtrack.sweeps import run as sweep_run
+
+    if args.workers is not None and args.workers < 0:
+        raise InputError(f"--workers {args.workers}: give 0 (no Dask, in this process) or a "
+                         "number of worker processes")
+    if args.resume and not args.out:
+        raise InputError("--resume continues the store given by --out; give --out STORE")
+    sw = sweep_file.load_sweep(args.sweep)
+    with progress(sw.n_points, "points", "point") as bar:
+        ds = sweep_run.run_sweep(sw, args.out, args.workers, args.scheduler, args.resume,
+                                 progress=lambda n: bar.step(n=n))
+    failed = int(sum(bool(m) for m in ds.failure.values.reshape(-1)))
+    if args.out and not args.no_plots:
+        from fourtrack import plots
+
+        plots.sweep_figures(ds, sw, Path(args.out) / "figures")
+    if args.format == "json":
+        print(datasets.dumps(datasets.sweep_json(ds, sw)))
+        return 0
+    print(f"sweep {sw.source}: {sw.n_points} points over {', '.join(sw.dims)} "
+          f"{'x'.join(map(str, sw.shape))}; {failed} failed")
+    for n in sw.metrics:
+        v = ds[n].values
+        if np.isfinite(v).any():
+            print(f"  {n:28s} {np.nanmin(v):12.5g} .. {np.nanmax(v):12.5g} "
+                  f"{ds[n].attrs.get('units', '')}")
+    if args.out:
+        print(f"store: {args.out} (sweep.nc; chunks/ for --resume)")
+    return 0

@@ -1,0 +1,108 @@
+"""``fourtrack decay``, ``fourtrack dispersion`` and ``fourtrack fit``: the track at rest."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from fourtrack.cli.common import InputError, check_frequency_count, output_folder, staged, track_of
+
+
+def decay(args: argparse.Namespace) -> int:
+    import json
+
+    from fourtrack.runtime.track.decay import decay_rate
+    from fourtrack.study import results, track_at_rest
+
+    out = output_folder(args.out, args.force)
+    if not (math.isfinite(args.bay) and args.bay > 0):
+        raise InputError(f"--bay {args.bay:g}: the sleeper bay must be > 0 (m)")
+    track = track_of(args)
+    d = decay_rate(track, bay=args.bay)
+    doc = track_at_rest.decay_json(d, track, args.bay)
+    staged(args, out, "decay", lambda stage: (
+        (stage / "decay.json").write_text(json.dumps(doc, indent=1) + "\n"),
+        track_at_rest.decay_figure(d, stage / "decay.png", track.parameters.label)))
+    if args.format == "json":
+        print(results.dumps(doc))
+        return 0
+    print(f"{'band (Hz)':>10} {'EN 15461 (dB/m)':>16} {'exact (dB/m)':>13} {'far (dB)':>9}")
+    for fc, r, e, far in zip(d.band_centre_hz, d.decay_rate_db_per_m, d.exact_decay_db_per_m,
+                             d.far_level_db, strict=True):
+        shown = f"{r:16.3f}" if np.isfinite(r) else f"{'not valid':>16}"
+        print(f"{fc:10g} {shown} {e:13.3f} {far:9.1f}")
+    print(f"positions 0 .. {d.positions_m[-1]:g} m (bay {args.bay:g} m); least decay they can "
+          f"show {d.minimum_db_per_m:.3f} dB/m; 'not valid': the farthest response is less "
+          "than 10 dB below the direct one")
+    return 0
+
+
+def dispersion(args: argparse.Namespace) -> int:
+    import json
+
+    from fourtrack.runtime.track.dispersion import dispersion
+    from fourtrack.study import results, track_at_rest
+
+    out = output_folder(args.out, args.force)
+    f0, f1, n = args.frequency_range
+    if not (0 < f0 < f1) or not float(n).is_integer() or n < 2:
+        raise InputError(f"--frequency-range {f0:g} {f1:g} {n:g}: need 0 < FMIN < FMAX (Hz) "
+                         "and an integer N >= 2")
+    check_frequency_count(int(n), 1)
+    if args.speed is not None and not (math.isfinite(args.speed) and args.speed > 0):
+        raise InputError(f"--speed {args.speed:g}: the moving load's speed must be > 0 (m/s)")
+    track = track_of(args)
+    d = dispersion(track, 2 * np.pi * np.linspace(f0, f1, int(n)), undamped=args.undamped)
+    doc = track_at_rest.dispersion_json(d, track, args.undamped)
+    staged(args, out, "dispersion", lambda stage: (
+        (stage / "dispersion.json").write_text(json.dumps(doc) + "\n"),
+        track_at_rest.dispersion_figure(d, stage / "dispersion.png", args.speed,
+                                        track.parameters.label)))
+    if args.format == "json":
+        print(results.dumps(doc))
+        return 0
+    step = max(1, d.Omega.size // 12)
+    print(f"{'f (Hz)':>10}  wavenumbers |Re k| + i |Im k| (rad/m), one per +-k pair")
+    for i in range(0, d.Omega.size, step):
+        ks = "  ".join(f"{k.real:.4g}+{k.imag:.3g}i" for k in d.wavenumbers[i])
+        print(f"{d.Omega[i] / (2 * np.pi):10.4g}  {ks}")
+    return 0
+
+
+def fit(args: argparse.Namespace) -> int:
+    import json
+
+    from fourtrack.runtime.inverse import fitting
+    from fourtrack.study import results, track_at_rest
+
+    out = output_folder(args.out, args.force)
+    free = [n.strip() for n in args.free.split(",")]
+    if any(not n for n in free):
+        raise InputError(f"--free {args.free!r}: comma-separated parameter names")
+    if not (math.isfinite(args.bay) and args.bay > 0):
+        raise InputError(f"--bay {args.bay:g}: the sleeper bay must be > 0 (m)")
+    track = track_of(args)
+    if args.receptance:
+        f, measured = fitting.read_receptance_csv(args.receptance)
+        fit = fitting.fit_receptance(track, f, measured, free)
+        figure = track_at_rest.fit_figure
+    else:
+        f, measured = fitting.read_decay_csv(args.decay)
+        fit = fitting.fit_decay(track, f, measured, free, bay=args.bay)
+        figure = track_at_rest.fit_decay_figure
+    doc = track_at_rest.fit_json(fit, track)
+    staged(args, out, "fit", lambda stage: (
+        (stage / "fit.json").write_text(json.dumps(doc, indent=1) + "\n"),
+        figure(fit, stage / "fit.png", f"{track.module.NAME}: fitted {', '.join(free)}")))
+    if args.format == "json":
+        print(results.dumps(doc))
+        return 0
+    units = {n: track.module.PARAMETERS[n][0] for n in free}
+    for n in free:
+        print(f"{n:>14} = {fit.parameters[n]:.6g} +- {fit.standard_errors[n]:.2g} {units[n]}")
+    print(f"cost {fit.cost:.4g} (half the sum of squared log residuals), "
+          f"{fit.n_evaluations} evaluations, {fit.n_jacobians} Jacobians, "
+          f"{'converged' if fit.converged else 'NOT converged: ' + fit.message}")
+    return 0

@@ -1,0 +1,544 @@
+"""Sweep files: a base scenario and the values to vary, validated before anything runs.
+
+A sweep is a TOML file::
+
+    [base]
+    scenario = "bogie_dip.toml"        # relative to the sweep file; or the scenario's tables
+                                       # inline: [base.track], [[base.vehicles]], ...
+    [[axes]]                           # the Cartesian product of every axis (or zip group)
+    key = "motion.speed"               # any scenario value by its dotted key
+    values = [40.0, 80.0]
+    [[axes]]
+    key = "track.overrides.k_pad"
+    values = [3.3e7, 6.6e7]
+    # zip = "g1"                       # axes of one group vary together (equal lengths)
+
+    [random]                           # a random design, instead of or besides the axes
+    samples = 64
+    method = "lhs"                     # "lhs" | "sobol" | "random": plain designs;
+                                       # "morris": `samples` trajectories (elementary effects);
+                                       # "saltelli": `samples` base points (Sobol indices)
+    seed = 1
+    [[random.parameters]]
+    key = "track.overrides.c_pad"
+    distribution = "uniform"           # range = [lo, hi] | "normal": mean, std |
+    range = [2.0e3, 2.0e4]             # "lognormal": mean, std of the logarithm
+
+    [output]
+    metrics = ["peak_contact_force", "min_contact_force"]   # fourtrack.sweeps.metrics.METRICS
+    keep = "metrics"                   # or "histories": each point's results.nc as well
+    batch = 16                         # optional: points per task (default: from the size)
+
+Keys: ``table.key`` and ``table.overrides.name`` for ``track``, ``motion``, ``irregularity``,
+``spectrum`` and ``output``; ``vehicles[i].key`` for the vehicle ``i`` of the base scenario.
+Setting ``motion.speed`` replaces a base ``speeds`` list and the other way round.
+
+Validation is as strict as the scenario's and happens before any point runs: every key and
+value is applied to the base scenario alone and the result validated (a value the scenario
+refuses is refused here, naming the axis); a random design is checked at its extreme values.
+A point that fails only in combination (a time window too short at one speed) is recorded
+with its message when it runs, and the sweep goes on.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import math
+import re
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from fourtrack.study.scenario import Scenario, ScenarioError, scenario_from_dict
+from fourtrack.sweeps import metrics as _metrics
+
+
+class SweepError(ValueError):
+    """A sweep file is invalid; the message names the file, the key, the value and what is
+    allowed."""
+
+
+_TOP = {"base", "axes", "random", "output", "title", "description"}
+_AXIS = {"key", "values", "zip"}
+_RANDOM = {"samples", "method", "seed", "parameters"}
+_PARAMETER = {"key", "distribution", "range", "mean", "std"}
+_OUTPUT = {"metrics", "keep", "batch"}
+METHODS = ("lhs", "sobol", "random", "morris", "saltelli")
+DISTRIBUTIONS = ("uniform", "normal", "lognormal")
+#: Scenario tables a sweep key may start with.
+_KEY_TABLES = {"track", "vehicles", "motion", "irregularity", "spectrum", "output"}
+#: Levels of the Morris grid and its step (the usual choice p = 4, delta = p / (2 (p - 1))).
+MORRIS_LEVELS = 4
+MORRIS_DELTA = MORRIS_LEVELS / (2 * (MORRIS_LEVELS - 1))
+_SEGMENT = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?$")
+
+
+def parse_key(key: object, where: str) -> tuple[str | int, ...]:
+    """``"vehicles[0].overrides.k1"`` -> ``("vehicles", 0, "overrides", "k1")``."""
+    if not isinstance(key, str) or not key:
+        raise SweepError(f"{where}: key = {key!r} must be a dotted scenario key such as "
+                         "\"track.overrides.k_pad\"")
+    path: list[str | int] = []
+    for seg in key.split("."):
+        m = _SEGMENT.match(seg)
+        if not m:
+            raise SweepError(f"{where}: key = {key!r}: {seg!r} is not a name or name[index]")
+        path.append(m.group(1))
+        if m.group(2) is not None:
+            path.append(int(m.group(2)))
+    if path[0] not in _KEY_TABLES:
+        raise SweepError(f"{where}: key = {key!r} must start with one of "
+                         f"{', '.join(sorted(_KEY_TABLES))}")
+    if (path[0] == "vehicles") != (len(path) > 1 and isinstance(path[1], int)):
+        raise SweepError(f"{where}: key = {key!r}: vehicles are addressed as "
+                         "vehicles[i].key (i from 0, front to back); other tables have no index")
+    if len(path) < 2 + (path[0] == "vehicles"):
+        raise SweepError(f"{where}: key = {key!r} names a table, not a value")
+    return tuple(path)
+
+
+def assign(data: dict, path: tuple[str | int, ...], value: object, where: str) -> None:
+    """Set ``value`` at ``path`` in the scenario tables ``data`` (in place)."""
+    node = data
+    for i, seg in enumerate(path[:-1]):
+        if isinstance(seg, int):
+            if not isinstance(node, list) or seg >= len(node):
+                n = len(node) if isinstance(node, list) else 0
+                raise SweepError(f"{where}: vehicles[{seg}] does not exist: the base scenario "
+                                 f"has {n} vehicle(s)")
+            node = node[seg]
+            continue
+        nxt = path[i + 1]
+        if seg not in node:
+            node[seg] = [] if isinstance(nxt, int) else {}
+        node = node[seg]
+        if not isinstance(node, dict | list):
+            raise SweepError(f"{where}: {'.'.join(map(str, path[:i + 1]))} is a value, not a "
+                             "table")
+    last = path[-1]
+    if path[:-1] == ("motion",) and last in ("speed", "speeds"):
+        node.pop("speeds" if last == "speed" else "speed", None)
+    node[last] = value
+
+
+def dimension_name(key: str) -> str:
+    """A dimension or variable name for a key: ``vehicles[0].overrides.k1`` ->
+    ``vehicles_0_overrides_k1``."""
+    return re.sub(r"[^A-Za-z0-9_]+", "_", key).strip("_")
+
+
+@dataclass(frozen=True)
+class Dimension:
+    """One dimension of the sweep: an axis, or a zip group of axes varying together."""
+
+    name: str
+    keys: tuple[str, ...]
+    values: tuple[tuple, ...]        # per key, the values along the dimension
+
+    def __len__(self) -> int:
+        return len(self.values[0])
+
+
+@dataclass(frozen=True)
+class RandomParameter:
+    key: str
+    distribution: str
+    a: float        # uniform: low, normal/lognormal: mean
+    b: float        # uniform: high, normal/lognormal: std
+
+    def from_unit(self, u: np.ndarray) -> np.ndarray:
+        """Values at the quantiles ``u`` in (0, 1) (``[0, 1]`` for uniform)."""
+        if self.distribution == "uniform":
+            return self.a + u * (self.b - self.a)
+        from scipy.special import ndtri  # the normal quantile
+
+        z = self.a + self.b * ndtri(u)
+        return z if self.distribution == "normal" else np.exp(z)
+
+
+@dataclass(frozen=True)
+class RandomDesign:
+    """``samples`` draws (or trajectories, or base points) of ``parameters``."""
+
+    samples: int
+    method: str
+    seed: int | None
+    parameters: tuple[RandomParameter, ...]
+
+    @property
+    def n_points(self) -> int:
+        d = len(self.parameters)
+        return {"morris": self.samples * (d + 1),
+                "saltelli": self.samples * (d + 2)}.get(self.method, self.samples)
+
+    def unit_points(self) -> np.ndarray:
+        """The design in the unit cube, shape ``(n_points, d)``, reproducible from the seed.
+
+        ``morris``: trajectory ``t`` is rows ``t (d+1) .. t (d+1) + d``; each row moves one
+        factor (in a random order) by ``+MORRIS_DELTA`` from a start on the grid
+        ``{0, 1/3}``.  ``saltelli``: rows ``[A; B; AB_1; ...; AB_d]`` (``N`` rows each), ``AB_i``
+        being ``A`` with its column ``i`` from ``B``; ``A | B`` is a scrambled Sobol sequence in
+        ``2 d`` dimensions.
+        """
+        from scipy.stats import qmc
+
+        d, n = len(self.parameters), self.samples
+        rng = np.random.default_rng(self.seed)
+        if self.method == "lhs":
+            return qmc.LatinHypercube(d=d, seed=rng).random(n)
+        if self.method == "sobol":
+            return qmc.Sobol(d=d, scramble=True, seed=rng).random(n)
+        if self.method == "random":
+            return rng.random((n, d))
+        if self.method == "morris":
+            starts = rng.integers(0, MORRIS_LEVELS // 2, size=(n, d)) / (MORRIS_LEVELS - 1)
+            out = np.empty((n, d + 1, d))
+            for t in range(n):
+                x = starts[t].copy()
+                out[t, 0] = x
+                for j, i in enumerate(rng.permutation(d)):
+                    x[i] += MORRIS_DELTA
+                    out[t, j + 1] = x
+            return out.reshape(n * (d + 1), d)
+        ab = qmc.Sobol(d=2 * d, scramble=True, seed=rng).random(n)
+        A, B = ab[:, :d], ab[:, d:]
+        blocks = [A, B]
+        for i in range(d):
+            AB = A.copy()
+            AB[:, i] = B[:, i]
+            blocks.append(AB)
+        return np.concatenate(blocks)
+
+    def values(self) -> np.ndarray:
+        """The design in the parameters' units, shape ``(n_points, d)``."""
+        u = self.unit_points()
+        return np.column_stack([p.from_unit(u[:, i]) for i, p in enumerate(self.parameters)])
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A validated sweep: the base scenario's tables, its dimensions and what to keep."""
+
+    source: str
+    text: str
+    base: dict
+    base_dir: Path
+    dimensions: tuple[Dimension, ...]
+    design: RandomDesign | None
+    metrics: tuple[str, ...]
+    keep: str
+    batch: int | None
+    metric_shapes: dict = field(default_factory=dict)   # name -> (dims, shape) per point
+    speeds: tuple[float, ...] = ()                       # of every point, if not varied
+    _design_values: np.ndarray | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Points along every dimension; the random design is the last (``sample``)."""
+        return tuple(len(d) for d in self.dimensions) + (
+            (self.design.n_points,) if self.design else ())
+
+    @property
+    def dims(self) -> tuple[str, ...]:
+        return tuple(d.name for d in self.dimensions) + (("sample",) if self.design else ())
+
+    @property
+    def n_points(self) -> int:
+        return math.prod(self.shape)
+
+    @property
+    def digest(self) -> str:
+        """SHA-256 of the sweep's text and the base scenario's tables (what a store holds)."""
+        h = hashlib.sha256(self.text.encode())
+        h.update(repr(sorted(_flatten(self.base))).encode())
+        return h.hexdigest()
+
+    def assignments(self, index: int) -> dict[str, object]:
+        """``{key: value}`` of the point with flat (C order) ``index``."""
+        idx = np.unravel_index(index, self.shape) if self.shape else ()
+        out: dict[str, object] = {}
+        for d, i in zip(self.dimensions, idx, strict=False):
+            for key, vals in zip(d.keys, d.values, strict=True):
+                out[key] = vals[i]
+        if self.design:
+            row = self._design_values[idx[-1]]
+            for p, value in zip(self.design.parameters, row, strict=True):
+                out[p.key] = float(value)
+        return out
+
+    def point_tables(self, index: int) -> dict:
+        """The scenario tables of one point: the base with the point's values set."""
+        return apply(self.base, self.assignments(index), self.source)
+
+    def point_scenario(self, index: int) -> Scenario:
+        """The validated scenario of one point (raises :class:`ScenarioError`)."""
+        return scenario_from_dict(self.point_tables(index), source=f"{self.source} point "
+                                  f"{index}", base=self.base_dir)
+
+
+def apply(base: Mapping, values: Mapping[str, object], where: str) -> dict:
+    """A deep copy of the scenario tables ``base`` with ``values`` set by dotted key."""
+    data = copy.deepcopy(dict(base))
+    for key, value in values.items():
+        assign(data, parse_key(key, where), value, f"{where}: {key}")
+    return data
+
+
+def _flatten(data, prefix=()):
+    if isinstance(data, Mapping):
+        for k, v in data.items():
+            yield from _flatten(v, prefix + (k,))
+    elif isinstance(data, list):
+        for i, v in enumerate(data):
+            yield from _flatten(v, prefix + (i,))
+    else:
+        yield (prefix, repr(data))
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and validate a sweep file (see the module docstring)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise SweepError(f"{path}: cannot read the sweep: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise SweepError(f"{path}: not a UTF-8 text file (byte {exc.start})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SweepError(f"{path}: not valid TOML: {exc}") from None
+    return sweep_from_dict(data, source=str(path), base_dir=path.parent, text=text)
+
+
+def _table(data: Mapping, key: str, allowed: set[str], where: str) -> Mapping:
+    t = data.get(key, {})
+    if not isinstance(t, Mapping):
+        raise SweepError(f"{where}: [{key}] must be a table, got {t!r}")
+    unknown = sorted(set(t) - allowed)
+    if unknown:
+        raise SweepError(f"{where}: [{key}] has unknown keys {unknown}; allowed: "
+                         f"{', '.join(sorted(allowed))}")
+    return t
+
+
+def _number(value: object, where: str, positive: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise SweepError(f"{where} = {value!r} must be a finite number")
+    if positive and not value > 0:
+        raise SweepError(f"{where} = {value!r} must be > 0")
+    return float(value)
+
+
+def sweep_from_dict(data: Mapping, source: str = "<dict>", base_dir: Path | None = None,
+                    text: str = "") -> Sweep:
+    """Validate a parsed sweep file; the base scenario and every value are checked here."""
+    base_dir = base_dir or Path.cwd()
+    unknown = sorted(set(data) - _TOP)
+    if unknown:
+        raise SweepError(f"{source}: unknown tables {unknown}; allowed: {', '.join(sorted(_TOP))}")
+    if not text:
+        text = repr(sorted(_flatten(dict(data))))
+    base, scenario_dir = _base(data, source, base_dir)
+    try:
+        base_scenario = scenario_from_dict(base, source=f"{source} [base]", base=scenario_dir)
+    except ScenarioError as exc:
+        raise SweepError(f"{source}: the base scenario is invalid: {exc}") from None
+
+    dims = _dimensions(data, source)
+    design = _design(data, source)
+    o = _table(data, "output", _OUTPUT, source)
+    names = o.get("metrics", list(_metrics.DEFAULT))
+    if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
+        raise SweepError(f"{source}: [output] metrics = {names!r} must be a non-empty list of "
+                         f"names; allowed: {', '.join(_metrics.METRICS)}")
+    bad = [n for n in names if n not in _metrics.METRICS]
+    if bad or len(set(names)) != len(names):
+        raise SweepError(f"{source}: [output] metrics: {bad or names!r} "
+                         f"{'unknown' if bad else 'repeated'}; allowed: "
+                         f"{', '.join(_metrics.METRICS)}")
+    keep = o.get("keep", "metrics")
+    if keep not in ("metrics", "histories"):
+        raise SweepError(f"{source}: [output] keep = {keep!r}: allowed \"metrics\" or "
+                         "\"histories\"")
+    batch = o.get("batch")
+    if batch is not None and (isinstance(batch, bool) or not isinstance(batch, int)
+                              or batch < 1):
+        raise SweepError(f"{source}: [output] batch = {batch!r} must be an integer >= 1")
+    if not dims and design is None:
+        raise SweepError(f"{source}: nothing to vary: give [[axes]] or a [random] design")
+    keys = [k for d in dims for k in d.keys] + [p.key for p in (design.parameters if design
+                                                                  else ())]
+    repeated = sorted({k for k in keys if keys.count(k) > 1})
+    if repeated:
+        raise SweepError(f"{source}: the keys {repeated} are varied twice")
+
+    if design:
+        from fourtrack.runtime import resources
+
+        d = len(design.parameters)
+        resources.check(f"{source}: the random design", resources.BASELINE
+                        + 8.0 * design.n_points * (3 * d + 2),
+                        {"design points": f"{design.n_points} ({design.method}, {d} "
+                                          "parameters)"},
+                        "Use fewer samples.")
+    values = design.values() if design else None
+    sweep = Sweep(source=source, text=text, base=base, base_dir=scenario_dir,
+                  dimensions=dims, design=design, metrics=tuple(names), keep=keep, batch=batch,
+                  _design_values=values)
+    # every value alone on the base scenario: the scenario's own validation, before any run
+    checks: list[tuple[str, dict]] = []
+    for d in dims:
+        for key, vals in zip(d.keys, d.values, strict=True):
+            checks += [(f"axis {key} = {v!r}", {key: v}) for v in dict.fromkeys(vals)]
+    if design:
+        for i, p in enumerate(design.parameters):
+            for v in (values[:, i].min(), values[:, i].max()):
+                checks.append((f"random parameter {p.key} = {v:.6g} (extreme of the design)",
+                               {p.key: float(v)}))
+    for what, assignment in checks:
+        tables = apply(base, assignment, source)
+        try:
+            scenario_from_dict(tables, source=f"{source}: {what}", base=scenario_dir)
+        except ScenarioError as exc:
+            raise SweepError(str(exc)) from None
+    try:
+        first = sweep.point_scenario(0)
+    except ScenarioError:   # recorded when the point runs; the base gives the shapes
+        first = base_scenario
+    try:
+        shapes = _metrics.shapes(first, names, f"{source}: [output] metrics")
+    except ValueError as exc:
+        raise SweepError(str(exc)) from None
+    return Sweep(**{**sweep.__dict__, "metric_shapes": shapes, "speeds": first.speeds})
+
+
+def _base(data: Mapping, source: str, base_dir: Path) -> tuple[dict, Path]:
+    b = data.get("base")
+    if not isinstance(b, Mapping) or not b:
+        raise SweepError(f"{source}: [base] is missing: scenario = \"file.toml\" or the "
+                         "scenario's tables inline ([base.track], [[base.vehicles]], ...)")
+    if "scenario" in b:
+        if set(b) != {"scenario"}:
+            raise SweepError(f"{source}: [base] gives scenario = {b['scenario']!r} and inline "
+                             f"tables {sorted(set(b) - {'scenario'})}: give one of them")
+        if not isinstance(b["scenario"], str):
+            raise SweepError(f"{source}: [base] scenario = {b['scenario']!r} must be a path")
+        path = base_dir / b["scenario"]
+        try:
+            text = path.read_text(encoding="utf-8")
+            return tomllib.loads(text), path.parent
+        except (OSError, UnicodeDecodeError) as exc:
+            raise SweepError(f"{source}: [base] scenario = {b['scenario']!r}: cannot read "
+                             f"{path}: {getattr(exc, 'strerror', exc)}") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise SweepError(f"{source}: [base] scenario {path}: not valid TOML: {exc}") from None
+    return copy.deepcopy(dict(b)), base_dir
+
+
+def _values(raw: object, where: str) -> tuple:
+    if not isinstance(raw, list) or not raw:
+        raise SweepError(f"{where}: values = {raw!r} must be a non-empty list")
+    kinds = {type(v) for v in raw}
+    if not (kinds <= {int, float} or len(kinds) == 1):
+        raise SweepError(f"{where}: values = {raw!r} mix types; give numbers, or strings, "
+                         "or lists of one kind")
+    if len({repr(v) for v in raw}) != len(raw):
+        raise SweepError(f"{where}: values = {raw!r}: a value is repeated")
+    return tuple(float(v) if isinstance(v, int) and not isinstance(v, bool) else v
+                 for v in raw)
+
+
+def _dimensions(data: Mapping, source: str) -> tuple[Dimension, ...]:
+    axes = data.get("axes", [])
+    if not isinstance(axes, list):
+        raise SweepError(f"{source}: axes must be an array of tables [[axes]]")
+    groups: dict[str, list[tuple[str, tuple]]] = {}
+    order: list[str] = []
+    for j, a in enumerate(axes):
+        where = f"{source}: axes[{j}]"
+        if not isinstance(a, Mapping):
+            raise SweepError(f"{where} must be a table with key and values")
+        unknown = sorted(set(a) - _AXIS)
+        if unknown or "key" not in a or "values" not in a:
+            raise SweepError(f"{where}: give key and values (and optionally zip); "
+                             f"unknown: {unknown}")
+        parse_key(a["key"], where)
+        vals = _values(a["values"], f"{where} {a['key']}")
+        group = a.get("zip", a["key"])
+        if not isinstance(group, str) or not group:
+            raise SweepError(f"{where}: zip = {group!r} must be a group name")
+        if group not in groups:
+            order.append(group)
+        groups.setdefault(group, []).append((a["key"], vals))
+    dims = []
+    for g in order:
+        members = groups[g]
+        lengths = {len(v) for _, v in members}
+        if len(lengths) != 1:
+            raise SweepError(f"{source}: the axes of zip group {g!r} have different lengths "
+                             f"{[len(v) for _, v in members]}: axes that vary together need "
+                             "equal lengths")
+        name = dimension_name(g)
+        dims.append(Dimension(name, tuple(k for k, _ in members), tuple(v for _, v in members)))
+    names = [d.name for d in dims]
+    if len(set(names)) != len(names) or "sample" in names:
+        raise SweepError(f"{source}: the dimensions {names} must have distinct names (not "
+                         "'sample')")
+    return tuple(dims)
+
+
+def _design(data: Mapping, source: str) -> RandomDesign | None:
+    if "random" not in data:
+        return None
+    r = _table(data, "random", _RANDOM, source)
+    where = f"{source}: [random]"
+    samples = r.get("samples")
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 2:
+        raise SweepError(f"{where} samples = {samples!r} must be an integer >= 2")
+    method = r.get("method", "lhs")
+    if method not in METHODS:
+        raise SweepError(f"{where} method = {method!r} is not allowed; allowed: "
+                         f"{', '.join(METHODS)}")
+    seed = r.get("seed")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
+        raise SweepError(f"{where} seed = {seed!r} must be an integer >= 0")
+    raw = r.get("parameters")
+    if not isinstance(raw, list) or not raw:
+        raise SweepError(f"{where}: give at least one [[random.parameters]] table")
+    params = []
+    for j, p in enumerate(raw):
+        w = f"{where} parameters[{j}]"
+        if not isinstance(p, Mapping):
+            raise SweepError(f"{w} must be a table")
+        unknown = sorted(set(p) - _PARAMETER)
+        if unknown:
+            raise SweepError(f"{w}: unknown keys {unknown}; allowed: "
+                             f"{', '.join(sorted(_PARAMETER))}")
+        parse_key(p.get("key"), w)
+        dist = p.get("distribution", "uniform")
+        if dist not in DISTRIBUTIONS:
+            raise SweepError(f"{w} distribution = {dist!r}; allowed: {', '.join(DISTRIBUTIONS)}")
+        if dist == "uniform":
+            rng = p.get("range")
+            if (not isinstance(rng, list) or len(rng) != 2 or "mean" in p or "std" in p):
+                raise SweepError(f"{w} ({p.get('key')}): a uniform distribution needs range = "
+                                 "[lo, hi] (and no mean or std)")
+            lo, hi = (_number(x, f"{w} range") for x in rng)
+            if not lo < hi:
+                raise SweepError(f"{w} range = {rng!r} needs lo < hi")
+            params.append(RandomParameter(p["key"], dist, lo, hi))
+        else:
+            if "range" in p or "mean" not in p or "std" not in p:
+                raise SweepError(f"{w} ({p.get('key')}): a {dist} distribution needs mean and "
+                                 "std (of the logarithm, for lognormal), and no range")
+            params.append(RandomParameter(p["key"], dist, _number(p["mean"], f"{w} mean"),
+                                          _number(p["std"], f"{w} std", positive=True)))
+        if method == "morris" and dist != "uniform":
+            raise SweepError(f"{w} ({p['key']}): the Morris design moves on a grid between "
+                             "the bounds of a range; give uniform distributions")
+    return RandomDesign(samples, method, seed, tuple(params))
