@@ -668,6 +668,7 @@ def bench_ground(quick: bool) -> None:
     # its baseline: the dynamic part by the lateral integral (ground.surface_response) at
     # every aligned (k, omega) point it needs, timed on 2000 of them
     from fourtrack.runtime.ground import dynamic as ground_dynamic
+    from fourtrack.runtime.ground import moving_green
     from fourtrack.runtime.ground import passage as ground_passage
 
     ys = np.array([p[1] for p in scen.output.ground_points])
@@ -690,14 +691,14 @@ def bench_ground(quick: bool) -> None:
     bogie = Train((Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper"),))
     dip = CosineDip(start=10.0, length=2.0, depth=1e-3)
     times, sim = timed(lambda: ground_passage.simulate(tg, bogie, 70.0, dip), 1, warm=False)
-    nodes = ground_passage.receptance_spline(
+    nodes = moving_green.receptance_spline(
         tg, 70.0, sim.grid.Omega, ground_passage.separations(bogie.wheel_positions)[0],
-        ground_passage.stiffness_table(tg)).x.size
+        moving_green.stiffness_table(tg)).x.size
     row("fourtrack-ground-passage-bogie-dip-70", times, sim.grid.n // 2 + 1,
         note=f"profile 3, 2 m 1 mm dip, tol 1e-4: {sim.grid.n // 2 + 1} FFT frequencies, "
              f"{nodes} Green's function nodes, peak force "
              f"{np.abs(sim.contact_force).max() / 1e3:.1f} kN (table included)")
-    table = ground_passage.stiffness_table(tg)
+    table = moving_green.stiffness_table(tg)
     for cars in (1, 4):
         train = Train(tuple(Vehicle.from_catalog("car_10dof", "car_10dof_paper_table3", 25.0 * i)
                             for i in range(cars)))
@@ -726,7 +727,7 @@ def bench_ground(quick: bool) -> None:
                    for s in (1.0, -1.0)) / (2 * np.pi)
 
     times, ref = timed(direct, 1, warm=False)
-    ours = ground_passage.moving_receptance(tg, 70.0, [300.0], xi, table)[0, 0]
+    ours = moving_green.moving_receptance(tg, 70.0, [300.0], xi, table)[0, 0]
     row("baseline-ground-green-direct-Kg-per-frequency", times, 1,
         err=float(np.abs(ours - ref).max() / abs(ref[xi == 0][0])),
         note=f"1 frequency, K_g fresh at every node; err: the table's rule against it "

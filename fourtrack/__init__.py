@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import importlib
 
-__version__ = "0.1.0"
+from fourtrack._version import __version__
 
 _API = {
     "Track": "fourtrack.runtime.track.track",
@@ -36,17 +36,17 @@ _API = {
     "SampledProfile": "fourtrack.runtime.excitation.irregularity",
     "simulate": "fourtrack.runtime.passage.simulation",
     "steady_state": "fourtrack.runtime.passage.simulation",
-    "dead_load": "fourtrack.runtime.passage.simulation",
+    "dead_load": "fourtrack.runtime.passage.dead_load",
     "load_scenario": "fourtrack.study.scenario",
     "stationary_response": "fourtrack.runtime.passage.stationary",
     "WheelFlat": "fourtrack.runtime.excitation.wheel",
     "PolygonalWheel": "fourtrack.runtime.excitation.wheel",
     "hertz_stiffness": "fourtrack.runtime.vehicle.contact",
     "receptance_dataset": "fourtrack.study.results",
-    "contact_force_gradient": "fourtrack.runtime.track.sensitivities",
+    "contact_force_gradient": "fourtrack.runtime.passage.sensitivities",
 }
 
-__all__ = [*_API, "run_scenario", "spectrum", "sweep"]
+__all__ = [*_API, "__version__", "run_scenario", "spectrum", "sweep"]
 
 
 def spectrum(name: str):

@@ -61,6 +61,22 @@ def threads() -> int:
     return max(1, cores)
 
 
+def in_threads(work, starts: range) -> None:
+    """``work(s)`` for every start of ``starts``, independent chunks writing disjoint parts of
+    their outputs: on one thread per core (:func:`threads`),
+    since numpy's array arithmetic releases the GIL."""
+    workers = threads()
+    if workers > 1 and len(starts) > 1:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(workers) as pool:
+            list(pool.map(work, starts))
+    else:
+        for s in starts:
+            work(s)
+
+
+
 def check(what: str, need: float, drivers: Mapping[str, str], advice: str) -> None:
     """Refuse ``what`` if its estimated peak ``need`` (bytes) is above :func:`budget`.
 

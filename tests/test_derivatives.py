@@ -83,8 +83,8 @@ def test_contact_force_derivatives_match_central_differences_of_simulate():
     largest value (seen: 5e-12 .. 1.2e-9).  The forces' own accuracy is ~1e-3 at the default
     tolerance; what is checked is the derivative of the same discrete passage."""
     from fourtrack.runtime.excitation.irregularity import CosineDip
+    from fourtrack.runtime.passage.sensitivities import contact_force_gradient
     from fourtrack.runtime.passage.simulation import simulate
-    from fourtrack.runtime.track.sensitivities import contact_force_gradient
     from fourtrack.runtime.vehicle.train import Train, Vehicle
 
     model, preset = "slab_track", "slab_track_paper"

@@ -9,7 +9,7 @@ import pytest
 import sympy as sp
 
 from fourtrack.runtime.checks import InputValueError
-from fourtrack.runtime.ground.stiffness import (
+from fourtrack.runtime.ground.layers import (
     SoilLayer,
     _fields,
     half_space_stiffness,
@@ -212,8 +212,8 @@ def test_layer_matrices_are_reciprocal_and_the_ground_passive():
     the ground takes power, never gives it: ``Im H_zz <= 0`` for ``omega > 0`` (a stiffness
     ``k + i omega c`` has ``Im > 0``), zero for an undamped soil where every wave is evanescent
     (``kappa`` above the slowest shear wave's)."""
+    from fourtrack.runtime.ground.layers import layer_stiffness
     from fourtrack.runtime.ground.soil import load_soil
-    from fourtrack.runtime.ground.stiffness import layer_stiffness
 
     D = np.diag([-1.0, 1.0, -1.0, 1.0])
     layer = SoilLayer(2.0, 40e6, 0.3, 2000.0, 0.03)
@@ -230,7 +230,7 @@ def test_layer_matrices_are_reciprocal_and_the_ground_passive():
     w = 2 * np.pi * np.array([1.0, 10.0, 60.0])[:, None]
     H = surface_flexibility(prof, kappa, w)
     assert np.all(H.imag <= 0) and np.all(H.imag[:, :] < 0)
-    from fourtrack.runtime.ground.stiffness import _undamped
+    from fourtrack.runtime.ground.layers import _undamped
 
     Hu = surface_flexibility(_undamped(prof), kappa, w)
     evanescent = kappa > w / min(layer.shear_wave_speed for layer in prof)
@@ -272,8 +272,8 @@ def test_fundamental_mode():
     profile 3: from the half-space's Rayleigh speed at low frequency to the top layer's at
     high, and at 63.0056 rad/s the 78.2246 m/s of TrainCritSpeed's soil curve (the fast delta
     matrix method of Buchen & Ben-Hador, an independent method) within 0.1 %."""
+    from fourtrack.runtime.ground.layers import fundamental_mode
     from fourtrack.runtime.ground.soil import load_soil
-    from fourtrack.runtime.ground.stiffness import fundamental_mode
 
     c = fundamental_mode([SOIL], np.array([1.0, 30.0, 500.0]))
     np.testing.assert_allclose(c, SOIL.rayleigh_wave_speed(), rtol=1e-9)

@@ -11,6 +11,7 @@ import pytest
 from fourtrack.runtime.excitation.irregularity import CosineDip
 from fourtrack.runtime.ground import dynamic as ground_dynamic
 from fourtrack.runtime.ground import green as ground_green
+from fourtrack.runtime.ground import moving_green
 from fourtrack.runtime.ground import passage as ground_passage
 from fourtrack.runtime.ground import stiffness as ground
 from fourtrack.runtime.ground import track_on_ground as tog
@@ -26,7 +27,7 @@ def bogie_on_soil():
     """The Mezher track on profile 3 (3 m contact), its stiffness table, a bogie."""
     track = Track.from_catalog("ballasted_track_ground", "ballasted_track_ground_mezher")
     tg = tog.TrackOnGround(track, load_soil("mezher_profile_3"), 3.0)
-    return tg, ground_passage.stiffness_table(tg), Train(
+    return tg, moving_green.stiffness_table(tg), Train(
         (Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper"),))
 
 
@@ -37,7 +38,7 @@ def dip_passage(bogie_on_soil):
     tg, table, train = bogie_on_soil
     v = 70.0
     sim = ground_passage.simulate(tg, train, v, CosineDip(10.0, 2.0, 1e-3), table=table)
-    P = ground_dynamic.force_spectrum(sim)
+    P = ground_passage.force_spectrum(sim)
     spectra = ground_dynamic.point_spectra(tg, v, train.wheel_positions, P, sim.grid, POINTS,
                                            table)
     return tg, table, train, v, sim, P, spectra
@@ -112,7 +113,7 @@ def test_the_assembly_gives_the_passages_rail_under_the_wheels(bogie_on_soil):
     tg, table, train = bogie_on_soil
     v = 40.0
     sim = ground_passage.simulate(tg, train, v, CosineDip(5.0, 6.0, 1e-3), table=table)
-    P = ground_dynamic.force_spectrum(sim)
+    P = ground_passage.force_spectrum(sim)
     t, pos = sim.time, train.wheel_positions
     sel = np.nonzero((t > 0.05) & (t < 0.8))[0][::10]
     x = np.concatenate([v * t[sel] - p for p in pos])

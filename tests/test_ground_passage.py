@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from fourtrack.runtime.excitation.irregularity import CosineDip
+from fourtrack.runtime.ground import moving_green
 from fourtrack.runtime.ground import passage as ground_passage
 from fourtrack.runtime.ground import stiffness as ground
 from fourtrack.runtime.ground import track_on_ground as tog
@@ -26,7 +27,7 @@ def mezher():
     """The ballasted track of Mezher et al. (2016) on soil profile 3 and its stiffness table."""
     track = Track.from_catalog("ballasted_track_ground", "ballasted_track_ground_mezher")
     tg = tog.TrackOnGround(track, load_soil("mezher_profile_3"), 3.0)
-    return tg, ground_passage.stiffness_table(tg)
+    return tg, moving_green.stiffness_table(tg)
 
 
 @pytest.fixture(scope="module")
@@ -42,8 +43,8 @@ def test_stiffness_table_against_the_strip_integral(mezher):
     tg, table = mezher
     rng = np.random.default_rng(7)
     n = 600
-    k = np.exp(rng.uniform(np.log(1e-4), np.log(ground_passage.GROUND_REACH), n))
-    w = np.exp(rng.uniform(np.log(1e-2), np.log(ground_passage.OMEGA_TABLE), n))
+    k = np.exp(rng.uniform(np.log(1e-4), np.log(moving_green.GROUND_REACH), n))
+    w = np.exp(rng.uniform(np.log(1e-2), np.log(moving_green.OMEGA_TABLE), n))
     w = w * rng.choice([-1.0, 1.0], n)
     err = np.abs(table(k, w) / ground.equivalent_stiffness(tg.soil.layers, k, w, 3.0) - 1)
     low = np.abs(w) < 300
@@ -78,7 +79,7 @@ def test_moving_receptance_against_an_independent_quadrature(mezher):
     tg, table = mezher
     Omega = 300.0
     xi = np.array([0.0, 2.5, -2.5])
-    G = ground_passage.moving_receptance(tg, 70.0, [Omega], xi, table)[0, 0]
+    G = moving_green.moving_receptance(tg, 70.0, [Omega], xi, table)[0, 0]
     ref = _reference(tg, 70.0, Omega, xi)
     assert np.abs(G - ref).max() < 1e-4 * abs(ref[0])
 
@@ -89,7 +90,7 @@ def test_zero_frequency_is_the_moving_constant_load(mezher):
     ballast within 1e-5 (seen 2e-6 and 5e-6), and real."""
     tg, table = mezher
     xi = np.array([0.0, 2.5, -2.5, 10.0])
-    G = ground_passage.moving_receptance(tg, 70.0, [0.0], xi, table)[0]
+    G = moving_green.moving_receptance(tg, 70.0, [0.0], xi, table)[0]
     for layer in (0, 2):
         ref = tog.moving_load(tg, [70.0], xi, layer=layer)[0]
         assert np.abs(G[layer] - ref).max() < 1e-5 * np.abs(ref).max()
@@ -103,7 +104,7 @@ def test_slow_load_is_the_receptance_at_rest(mezher):
     tg, table = mezher
     Omega = np.array([30.0, 300.0])
     xi = np.array([0.0, 1.5])
-    G = ground_passage.moving_receptance(tg, 1e-3, Omega, xi, table)[:, 0]
+    G = moving_green.moving_receptance(tg, 1e-3, Omega, xi, table)[:, 0]
     ref = tog.receptance_at_rest(tg, Omega, xi)
     assert np.abs(G - ref).max() < 1e-4 * np.abs(ref).max()
 
@@ -117,14 +118,14 @@ def test_interpolation_over_frequency_meets_its_tolerance(mezher, bogie):
     grid = ground_passage.passage_grid(bogie, 100.0, dip)
     Omega = grid.Omega[:grid.Omega.size // 4]
     xi = np.array([0.0, 2.5, -2.5])
-    spline = ground_passage.receptance_spline(tg, 100.0, Omega, xi, table)
+    spline = moving_green.receptance_spline(tg, 100.0, Omega, xi, table)
     x = spline.x
     at = np.searchsorted(Omega, x)                     # the nodes' indices in Omega
     gaps = np.nonzero(np.diff(at) > 1)[0]
     picks = gaps[np.linspace(0, gaps.size - 1, 40).astype(int)]
     between = Omega[(at[picks] + at[picks + 1]) // 2]
     assert not np.any(np.isin(between, x))
-    direct = ground_passage.moving_receptance(tg, 100.0, between, xi, table)
+    direct = moving_green.moving_receptance(tg, 100.0, between, xi, table)
     peak = np.abs(spline(x)).max(axis=(0, 2))
     err = (np.abs(spline(between) - direct).max(axis=-1) / peak).max()
     assert err < 1e-5

@@ -47,6 +47,7 @@ def test_ground_histories_velocity_is_the_time_derivative():
     ``-v du/dxi`` in the wavenumber domain) equals the displacement's fourth-order difference
     at 1 ms (to 5e-4 of its peak; seen 2.7e-4), at the centre line and 8 m out;
     two wheels give the sum of the two wheels alone (superposition)."""
+    from fourtrack.runtime.ground import static_loads
     from fourtrack.runtime.ground import track_on_ground as tog
     from fourtrack.runtime.ground.soil import load_soil
     from fourtrack.runtime.track.track import Track
@@ -55,8 +56,8 @@ def test_ground_histories_velocity_is_the_time_derivative():
     tg = tog.TrackOnGround(track, load_soil("mezher_profile_3"), 3.0)
     t = np.arange(-0.5, 0.6, 1e-3)
     pts = [[0.0, 0.0], [2.0, 8.0]]
-    grid = tog.vibration_grid(tg, 40.0, 40.0, 80.0)
-    both = tog.ground_histories(tg, 40.0, [1e5, 1e5], [0.0, 2.5], pts, t, grid)
+    grid = static_loads.vibration_grid(tg, 40.0, 40.0, 80.0)
+    both = static_loads.ground_histories(tg, 40.0, [1e5, 1e5], [0.0, 2.5], pts, t, grid)
     u, dt = both.displacement, t[1] - t[0]
     # Richardson's fourth-order difference from the central ones at dt and 2 dt
     d1 = (u[:, 3:-1] - u[:, 1:-3]) / (2 * dt)
@@ -65,8 +66,8 @@ def test_ground_histories_velocity_is_the_time_derivative():
     for j in range(2):
         peak = np.abs(both.velocity[j]).max()
         assert np.max(np.abs(fd[j] - both.velocity[j, 2:-2])) <= 5e-4 * peak, j
-    one = tog.ground_histories(tg, 40.0, [1e5], [0.0], pts, t, grid)
-    two = tog.ground_histories(tg, 40.0, [1e5], [2.5], pts, t, grid)
+    one = static_loads.ground_histories(tg, 40.0, [1e5], [0.0], pts, t, grid)
+    two = static_loads.ground_histories(tg, 40.0, [1e5], [2.5], pts, t, grid)
     np.testing.assert_allclose(both.displacement, one.displacement + two.displacement,
                                rtol=0, atol=1e-12 * np.abs(both.displacement).max())
 

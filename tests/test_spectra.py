@@ -14,8 +14,8 @@ from fourtrack.runtime.excitation.wheel import (
     PolygonalWheel,
     WheelFlat,
     WheelIrregularityError,
-    periodic_response,
 )
+from fourtrack.runtime.passage.periodic import periodic_response
 from fourtrack.runtime.passage.simulation import ContactLossWarning, simulate
 from fourtrack.runtime.passage.stationary import stationary_response
 from fourtrack.runtime.track.track import Track

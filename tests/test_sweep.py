@@ -18,7 +18,9 @@ import xarray as xr
 
 from fourtrack.study import results
 from fourtrack.study.scenario import load_scenario
-from fourtrack.sweeps.file import RandomDesign, RandomParameter, SweepError, load_sweep
+from fourtrack.sweeps.design import RandomDesign, RandomParameter
+from fourtrack.sweeps.file import load_sweep
+from fourtrack.sweeps.keys import SweepError
 from fourtrack.sweeps.run import run_sweep
 from fourtrack.sweeps.sensitivity import morris, sobol
 

@@ -10,9 +10,10 @@ import pytest
 from scipy import integrate
 from test_ground import _lamb
 
+from fourtrack.runtime.ground import static_loads
 from fourtrack.runtime.ground import track_on_ground as tog
+from fourtrack.runtime.ground.layers import SoilLayer
 from fourtrack.runtime.ground.soil import SoilProfile, load_soil
-from fourtrack.runtime.ground.stiffness import SoilLayer
 from fourtrack.runtime.track.track import Track
 
 
@@ -153,7 +154,7 @@ def test_ground_vibration_averages_to_the_tracks_last_layer(mezher):
     t, w = np.polynomial.legendre.leggauss(24)
     b = 0.5 * mezher.contact_width
     y = b * (t + 1) / 2
-    u = tog.ground_vibration(mezher, [75.0], [0.0, -5.0], np.concatenate([y, [10.0, 30.0]]))[0]
+    u = static_loads.ground_vibration(mezher, [75.0], [0.0, -5.0], np.concatenate([y, [10.0, 30.0]]))[0]
     average = (u[:-2] * w[:, None]).sum(axis=0) / 2
     last = tog.moving_load(mezher, [75.0], [0.0, -5.0], layer=2)[0]
     np.testing.assert_allclose(average, last, rtol=2e-6)

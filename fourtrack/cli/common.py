@@ -36,8 +36,8 @@ def input_errors() -> tuple[type[BaseException], ...]:
               WindowError, TrainError, SpectrumError, WheelIrregularityError]
     if "fourtrack.study.scenario" in sys.modules:
         errors.append(sys.modules["fourtrack.study.scenario"].ScenarioError)
-    if "fourtrack.sweeps.file" in sys.modules:
-        errors.append(sys.modules["fourtrack.sweeps.file"].SweepError)
+    if "fourtrack.sweeps.keys" in sys.modules:
+        errors.append(sys.modules["fourtrack.sweeps.keys"].SweepError)
     if "fourtrack.derive.declarations" in sys.modules:
         errors.append(sys.modules["fourtrack.derive.declarations"].DeclarationError)
     return tuple(errors)

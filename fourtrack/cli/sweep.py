@@ -13,6 +13,7 @@ from fourtrack.cli.common import InputError, progress
 def sweep(args: argparse.Namespace) -> int:
     from fourtrack.study import datasets
     from fourtrack.sweeps import file as sweep_file
+    from fourtrack.sweeps import output
     from fourtrack.sweeps import run as sweep_run
 
     if args.workers is not None and args.workers < 0:
@@ -26,11 +27,9 @@ def sweep(args: argparse.Namespace) -> int:
                                  progress=lambda n: bar.step(n=n))
     failed = int(sum(bool(m) for m in ds.failure.values.reshape(-1)))
     if args.out and not args.no_plots:
-        from fourtrack import plots
-
-        plots.sweep_figures(ds, sw, Path(args.out) / "figures")
+        output.sweep_figures(ds, sw, Path(args.out) / "figures")
     if args.format == "json":
-        print(datasets.dumps(datasets.sweep_json(ds, sw)))
+        print(datasets.dumps(output.sweep_json(ds, sw)))
         return 0
     print(f"sweep {sw.source}: {sw.n_points} points over {', '.join(sw.dims)} "
           f"{'x'.join(map(str, sw.shape))}; {failed} failed")

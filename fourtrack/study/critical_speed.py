@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fourtrack.runtime.ground import stiffness as ground
+from fourtrack.runtime.ground import layers
 from fourtrack.runtime.ground import track_on_ground as tog
 from fourtrack.runtime.ground.soil import SoilProfile
 from fourtrack.runtime.track import critical
@@ -69,7 +69,7 @@ def study(track, soil: SoilProfile | None = None, contact_width: float | None = 
     tg = tog.TrackOnGround(track, soil, contact_width)
     v_lo, v_hi = speed_range or (1.0, 1.5 * tog.largest_wave_speed(tg))
     peaks, v, a = tog.critical_speeds(tg, v_lo, v_hi, n_scan)
-    c_soil = ground.fundamental_mode(soil.layers, omega)
+    c_soil = layers.fundamental_mode(soil.layers, omega)
     c_disp, w_disp = tog.dispersion_critical_speed(track, soil, omega, (c_track, c_soil))
     return CriticalSpeedStudy(track, soil, float(contact_width), peaks, v, a, (v_lo, v_hi),
                               c_disp, w_disp, np.zeros(0), omega, c_track, c_soil)

@@ -9,7 +9,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import xarray as xr
 
-import fourtrack
+from fourtrack._version import __version__
 from fourtrack.runtime.excitation.irregularity import Harmonic
 from fourtrack.runtime.passage.simulation import (
     Simulation,
@@ -104,7 +104,7 @@ def passage_dataset(scenario: Scenario, sims: Sequence[Simulation]) -> xr.Datase
     ds.attrs.update(
         title="fourtrack passage",
         conventions=CONVENTIONS,
-        fourtrack_version=fourtrack.__version__,
+        fourtrack_version=__version__,
         track_model=track.module.NAME, track_parameters=track.parameters.label,
         vehicles=", ".join(f"{v.module.NAME} ({v.parameters.label}) at {v.position:g} m"
                            for v in train.vehicles),
@@ -149,7 +149,7 @@ def receptance_dataset(track: Track, speeds: Sequence[float],
         coords={"speed": ("speed", np.asarray(speeds, dtype=float), {"units": "m/s"}),
                 "frequency": ("frequency", f, {"units": "Hz",
                                                "long_name": "moving-frame frequency"})})
-    ds.attrs.update(conventions=CONVENTIONS, fourtrack_version=fourtrack.__version__,
+    ds.attrs.update(conventions=CONVENTIONS, fourtrack_version=__version__,
                     track_model=track.module.NAME, track_parameters=track.parameters.label,
                     accuracy="exact by residues, about 1e-12 relative",
                     **parameter_attrs(track))
@@ -348,45 +348,7 @@ def dumps(obj: dict) -> str:
     return json.dumps(obj, allow_nan=False)
 
 
-def _nulled(values: np.ndarray) -> list:
+def nulled(values: np.ndarray) -> list:
     """A nested list with ``None`` for NaN (JSON has no NaN)."""
     arr = np.asarray(values, dtype=float)
     return np.where(np.isnan(arr), None, arr).tolist()
-
-
-def sweep_json(ds: xr.Dataset, sweep) -> dict:
-    """The JSON of ``fourtrack sweep``: ``axes``, ``samples``, ``metrics`` (nested lists
-    ``[dimension 1]...[wheel]``, ``null`` where a point failed), ``failures``, ``warnings``,
-    and for a Morris or Saltelli design ``sensitivity``."""
-    from fourtrack.sweeps import metrics as _metrics
-    from fourtrack.sweeps import sensitivity
-    from fourtrack.sweeps.file import dimension_name
-
-    out: dict = {"conventions": CONVENTIONS, "dims": list(sweep.dims),
-                 "axes": [{"key": k, "values": list(v)} for d in sweep.dimensions
-                          for k, v in zip(d.keys, d.values, strict=True)]}
-    if sweep.design:
-        out["samples"] = {p.key: ds[dimension_name(p.key)].values.tolist()
-                          for p in sweep.design.parameters}
-        out["design"] = {"method": sweep.design.method, "samples": sweep.design.samples,
-                         "seed": sweep.design.seed}
-    if "speed" in ds.coords:
-        out["speed_m_s"] = ds.speed.values.tolist()
-    out["metrics"] = {_metrics.variable_name(n): _nulled(ds[n].values) for n in sweep.metrics}
-    flat_fail = ds.failure.values.reshape(-1)
-    flat_warn = ds.warning.values.reshape(-1)
-    out["failures"] = [{"point": int(i), "values": sweep.assignments(int(i)),
-                        "message": str(flat_fail[i])}
-                       for i in np.flatnonzero([bool(m) for m in flat_fail])]
-    out["warnings"] = [{"point": int(i), "message": str(flat_warn[i])}
-                       for i in np.flatnonzero([bool(m) for m in flat_warn])]
-    if sweep.design and sweep.design.method in ("morris", "saltelli"):
-        sens = {}
-        for n in sweep.metrics:
-            var = ds[n].transpose("sample", ...)
-            result = sensitivity.indices(sweep.design, var.values)
-            sens[_metrics.variable_name(n)] = {
-                p.key: {k: _nulled(v[i]) for k, v in result.items()}
-                for i, p in enumerate(sweep.design.parameters)}
-        out["sensitivity"] = sens
-    return out

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-import fourtrack
+from fourtrack._version import __version__
 
 
 def write_netcdf(ds: xr.Dataset, path: Path) -> None:
@@ -94,7 +94,7 @@ def staged_output(out: Path, command: str = ""):
         yield stage
         files = sorted(p.name for p in stage.iterdir())
         (stage / "fourtrack-manifest.json").write_text(json.dumps(
-            {"files": files, "command": command, "fourtrack_version": fourtrack.__version__},
+            {"files": files, "command": command, "fourtrack_version": __version__},
             indent=1) + "\n")
         if out.exists():
             old = Path(tempfile.mkdtemp(prefix=f".{out.name}-old-", dir=out.parent))

@@ -21,6 +21,7 @@ import numpy as np
 from fourtrack.runtime.excitation.irregularity import Harmonic
 from fourtrack.runtime.ground import dynamic as ground_dynamic
 from fourtrack.runtime.ground import levels as levels
+from fourtrack.runtime.ground import moving_green, static_loads
 from fourtrack.runtime.ground import passage as ground_passage
 from fourtrack.runtime.ground import track_on_ground as tog
 from fourtrack.study.datasets import CONVENTIONS
@@ -35,11 +36,11 @@ class GroundVibration:
     """One speed's histories and levels at every ground point (SI units)."""
 
     speed: float
-    histories: tog.GroundHistories     # the whole: static loads and dynamic forces
+    histories: static_loads.GroundHistories     # the whole: static loads and dynamic forces
     band_centre_hz: np.ndarray
     velocity_level_db: np.ndarray      # (points, bands) dB re 1e-9 m/s
     kb_f_max: np.ndarray               # (points,) m/s
-    dynamic: tog.GroundHistories | None = None    # the dynamic forces' part (irregularity)
+    dynamic: static_loads.GroundHistories | None = None    # the dynamic forces' part (irregularity)
     max_contact_force: np.ndarray | None = None   # (wheels,) N, static + dynamic
 
 
@@ -97,19 +98,19 @@ def study(scenario: Scenario) -> list[GroundVibration]:
                 tg, train, grids[v], f"{scenario.source}: the passage at v = {v:g} m/s")
             ground_dynamic.check_points(tg, v, grids[v], o.ground_points,
                                         where=f"{scenario.source}: ")
-    table = ground_passage.stiffness_table(tg) if scenario.passage else None
+    table = moving_green.stiffness_table(tg) if scenario.passage else None
     out = []
     for v in scenario.speeds:       # one speed grid each (a few speeds)
         t = window(scenario, v)
-        h = tog.ground_histories(tg, v, loads, train.wheel_positions, o.ground_points, t)
+        h = static_loads.ground_histories(tg, v, loads, train.wheel_positions, o.ground_points, t)
         dynamic = peak = None
         if scenario.passage:
             sim = ground_passage.simulate(tg, train, v, scenario.irregularity, o.tolerance,
                                           o.gravity, grids[v], table)
             dynamic = ground_dynamic.force_histories(
-                tg, v, train.wheel_positions, ground_dynamic.force_spectrum(sim), sim.grid,
+                tg, v, train.wheel_positions, ground_passage.force_spectrum(sim), sim.grid,
                 o.ground_points, t, table)
-            h = tog.GroundHistories(t, h.points, h.displacement + dynamic.displacement,
+            h = static_loads.GroundHistories(t, h.points, h.displacement + dynamic.displacement,
                                     h.velocity + dynamic.velocity)
             peak = sim.total_contact_force.max(axis=0)
         dt = float(t[1] - t[0])

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-import fourtrack
+from fourtrack._version import __version__
 from fourtrack.runtime import resources
 from fourtrack.runtime.excitation.irregularity import Harmonic
 from fourtrack.runtime.passage.simulation import (
@@ -219,7 +219,7 @@ def run(scenario: Scenario, step: Step | None = None,
     for part in parts[1:]:
         ds = ds.merge(part)   # the first part's attributes describe the study
     ds.attrs.update(scenario=scenario.text, scenario_file=scenario.source,
-                    conventions=CONVENTIONS, fourtrack_version=fourtrack.__version__)
+                    conventions=CONVENTIONS, fourtrack_version=__version__)
     return ds
 
 
@@ -230,10 +230,11 @@ def _passage(scenario: Scenario, step: Step | None,
     plan = plan or plan_passages(scenario)
     sims: list[Simulation] = []
     if scenario.soil is not None:
+        from fourtrack.runtime.ground import moving_green
         from fourtrack.runtime.ground import passage as ground_passage
 
         tg = _track_on_ground(scenario)
-        table = ground_passage.stiffness_table(tg)      # the same for every speed
+        table = moving_green.stiffness_table(tg)      # the same for every speed
     for v in scenario.speeds:
         if scenario.soil is not None and isinstance(scenario.irregularity, Harmonic):
             sims.append(ground_passage.steady_state(

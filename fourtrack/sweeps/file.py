@@ -45,7 +45,6 @@ from __future__ import annotations
 import copy
 import hashlib
 import math
-import re
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -55,80 +54,14 @@ import numpy as np
 
 from fourtrack.study.scenario import Scenario, ScenarioError, scenario_from_dict
 from fourtrack.sweeps import metrics as _metrics
-
-
-class SweepError(ValueError):
-    """A sweep file is invalid; the message names the file, the key, the value and what is
-    allowed."""
-
+from fourtrack.sweeps.design import DISTRIBUTIONS, METHODS, RandomDesign, RandomParameter
+from fourtrack.sweeps.keys import SweepError, apply, dimension_name, flatten, parse_key
 
 _TOP = {"base", "axes", "random", "output", "title", "description"}
 _AXIS = {"key", "values", "zip"}
 _RANDOM = {"samples", "method", "seed", "parameters"}
 _PARAMETER = {"key", "distribution", "range", "mean", "std"}
 _OUTPUT = {"metrics", "keep", "batch"}
-METHODS = ("lhs", "sobol", "random", "morris", "saltelli")
-DISTRIBUTIONS = ("uniform", "normal", "lognormal")
-#: Scenario tables a sweep key may start with.
-_KEY_TABLES = {"track", "vehicles", "motion", "irregularity", "spectrum", "output"}
-#: Levels of the Morris grid and its step (the usual choice p = 4, delta = p / (2 (p - 1))).
-MORRIS_LEVELS = 4
-MORRIS_DELTA = MORRIS_LEVELS / (2 * (MORRIS_LEVELS - 1))
-_SEGMENT = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?$")
-
-
-def parse_key(key: object, where: str) -> tuple[str | int, ...]:
-    """``"vehicles[0].overrides.k1"`` -> ``("vehicles", 0, "overrides", "k1")``."""
-    if not isinstance(key, str) or not key:
-        raise SweepError(f"{where}: key = {key!r} must be a dotted scenario key such as "
-                         "\"track.overrides.k_pad\"")
-    path: list[str | int] = []
-    for seg in key.split("."):
-        m = _SEGMENT.match(seg)
-        if not m:
-            raise SweepError(f"{where}: key = {key!r}: {seg!r} is not a name or name[index]")
-        path.append(m.group(1))
-        if m.group(2) is not None:
-            path.append(int(m.group(2)))
-    if path[0] not in _KEY_TABLES:
-        raise SweepError(f"{where}: key = {key!r} must start with one of "
-                         f"{', '.join(sorted(_KEY_TABLES))}")
-    if (path[0] == "vehicles") != (len(path) > 1 and isinstance(path[1], int)):
-        raise SweepError(f"{where}: key = {key!r}: vehicles are addressed as "
-                         "vehicles[i].key (i from 0, front to back); other tables have no index")
-    if len(path) < 2 + (path[0] == "vehicles"):
-        raise SweepError(f"{where}: key = {key!r} names a table, not a value")
-    return tuple(path)
-
-
-def assign(data: dict, path: tuple[str | int, ...], value: object, where: str) -> None:
-    """Set ``value`` at ``path`` in the scenario tables ``data`` (in place)."""
-    node = data
-    for i, seg in enumerate(path[:-1]):
-        if isinstance(seg, int):
-            if not isinstance(node, list) or seg >= len(node):
-                n = len(node) if isinstance(node, list) else 0
-                raise SweepError(f"{where}: vehicles[{seg}] does not exist: the base scenario "
-                                 f"has {n} vehicle(s)")
-            node = node[seg]
-            continue
-        nxt = path[i + 1]
-        if seg not in node:
-            node[seg] = [] if isinstance(nxt, int) else {}
-        node = node[seg]
-        if not isinstance(node, dict | list):
-            raise SweepError(f"{where}: {'.'.join(map(str, path[:i + 1]))} is a value, not a "
-                             "table")
-    last = path[-1]
-    if path[:-1] == ("motion",) and last in ("speed", "speeds"):
-        node.pop("speeds" if last == "speed" else "speed", None)
-    node[last] = value
-
-
-def dimension_name(key: str) -> str:
-    """A dimension or variable name for a key: ``vehicles[0].overrides.k1`` ->
-    ``vehicles_0_overrides_k1``."""
-    return re.sub(r"[^A-Za-z0-9_]+", "_", key).strip("_")
 
 
 @dataclass(frozen=True)
@@ -141,82 +74,6 @@ class Dimension:
 
     def __len__(self) -> int:
         return len(self.values[0])
-
-
-@dataclass(frozen=True)
-class RandomParameter:
-    key: str
-    distribution: str
-    a: float        # uniform: low, normal/lognormal: mean
-    b: float        # uniform: high, normal/lognormal: std
-
-    def from_unit(self, u: np.ndarray) -> np.ndarray:
-        """Values at the quantiles ``u`` in (0, 1) (``[0, 1]`` for uniform)."""
-        if self.distribution == "uniform":
-            return self.a + u * (self.b - self.a)
-        from scipy.special import ndtri  # the normal quantile
-
-        z = self.a + self.b * ndtri(u)
-        return z if self.distribution == "normal" else np.exp(z)
-
-
-@dataclass(frozen=True)
-class RandomDesign:
-    """``samples`` draws (or trajectories, or base points) of ``parameters``."""
-
-    samples: int
-    method: str
-    seed: int | None
-    parameters: tuple[RandomParameter, ...]
-
-    @property
-    def n_points(self) -> int:
-        d = len(self.parameters)
-        return {"morris": self.samples * (d + 1),
-                "saltelli": self.samples * (d + 2)}.get(self.method, self.samples)
-
-    def unit_points(self) -> np.ndarray:
-        """The design in the unit cube, shape ``(n_points, d)``, reproducible from the seed.
-
-        ``morris``: trajectory ``t`` is rows ``t (d+1) .. t (d+1) + d``; each row moves one
-        factor (in a random order) by ``+MORRIS_DELTA`` from a start on the grid
-        ``{0, 1/3}``.  ``saltelli``: rows ``[A; B; AB_1; ...; AB_d]`` (``N`` rows each), ``AB_i``
-        being ``A`` with its column ``i`` from ``B``; ``A | B`` is a scrambled Sobol sequence in
-        ``2 d`` dimensions.
-        """
-        from scipy.stats import qmc
-
-        d, n = len(self.parameters), self.samples
-        rng = np.random.default_rng(self.seed)
-        if self.method == "lhs":
-            return qmc.LatinHypercube(d=d, seed=rng).random(n)
-        if self.method == "sobol":
-            return qmc.Sobol(d=d, scramble=True, seed=rng).random(n)
-        if self.method == "random":
-            return rng.random((n, d))
-        if self.method == "morris":
-            starts = rng.integers(0, MORRIS_LEVELS // 2, size=(n, d)) / (MORRIS_LEVELS - 1)
-            out = np.empty((n, d + 1, d))
-            for t in range(n):
-                x = starts[t].copy()
-                out[t, 0] = x
-                for j, i in enumerate(rng.permutation(d)):
-                    x[i] += MORRIS_DELTA
-                    out[t, j + 1] = x
-            return out.reshape(n * (d + 1), d)
-        ab = qmc.Sobol(d=2 * d, scramble=True, seed=rng).random(n)
-        A, B = ab[:, :d], ab[:, d:]
-        blocks = [A, B]
-        for i in range(d):
-            AB = A.copy()
-            AB[:, i] = B[:, i]
-            blocks.append(AB)
-        return np.concatenate(blocks)
-
-    def values(self) -> np.ndarray:
-        """The design in the parameters' units, shape ``(n_points, d)``."""
-        u = self.unit_points()
-        return np.column_stack([p.from_unit(u[:, i]) for i, p in enumerate(self.parameters)])
 
 
 @dataclass(frozen=True)
@@ -254,7 +111,7 @@ class Sweep:
     def digest(self) -> str:
         """SHA-256 of the sweep's text and the base scenario's tables (what a store holds)."""
         h = hashlib.sha256(self.text.encode())
-        h.update(repr(sorted(_flatten(self.base))).encode())
+        h.update(repr(sorted(flatten(self.base))).encode())
         return h.hexdigest()
 
     def assignments(self, index: int) -> dict[str, object]:
@@ -278,25 +135,6 @@ class Sweep:
         """The validated scenario of one point (raises :class:`ScenarioError`)."""
         return scenario_from_dict(self.point_tables(index), source=f"{self.source} point "
                                   f"{index}", base=self.base_dir)
-
-
-def apply(base: Mapping, values: Mapping[str, object], where: str) -> dict:
-    """A deep copy of the scenario tables ``base`` with ``values`` set by dotted key."""
-    data = copy.deepcopy(dict(base))
-    for key, value in values.items():
-        assign(data, parse_key(key, where), value, f"{where}: {key}")
-    return data
-
-
-def _flatten(data, prefix=()):
-    if isinstance(data, Mapping):
-        for k, v in data.items():
-            yield from _flatten(v, prefix + (k,))
-    elif isinstance(data, list):
-        for i, v in enumerate(data):
-            yield from _flatten(v, prefix + (i,))
-    else:
-        yield (prefix, repr(data))
 
 
 def load_sweep(path: str | Path) -> Sweep:
@@ -342,7 +180,7 @@ def sweep_from_dict(data: Mapping, source: str = "<dict>", base_dir: Path | None
     if unknown:
         raise SweepError(f"{source}: unknown tables {unknown}; allowed: {', '.join(sorted(_TOP))}")
     if not text:
-        text = repr(sorted(_flatten(dict(data))))
+        text = repr(sorted(flatten(dict(data))))
     base, scenario_dir = _base(data, source, base_dir)
     try:
         base_scenario = scenario_from_dict(base, source=f"{source} [base]", base=scenario_dir)

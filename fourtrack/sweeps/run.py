@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from fourtrack.sweeps import metrics as _metrics
-from fourtrack.sweeps.file import Sweep, SweepError
+from fourtrack.sweeps.file import Sweep
+from fourtrack.sweeps.keys import SweepError
 from fourtrack.sweeps.store import SweepStore
 
 

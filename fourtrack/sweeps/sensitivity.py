@@ -1,7 +1,7 @@
 """Sensitivity indices of a random design: Morris elementary effects, Sobol indices.
 
 Both work on the values of one metric at the points of a design made by
-:meth:`~fourtrack.sweeps.file.RandomDesign.unit_points`, in its row order:
+:meth:`~fourtrack.sweeps.design.RandomDesign.unit_points`, in its row order:
 
 ``morris`` (``r`` trajectories of ``d + 1`` points)
     The elementary effect of factor ``i`` in a trajectory is the change of the metric when
@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fourtrack.sweeps.file import RandomDesign
+from fourtrack.sweeps.design import RandomDesign
 
 
 def morris(design: RandomDesign, f: np.ndarray) -> dict[str, np.ndarray]:

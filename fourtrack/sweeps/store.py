@@ -23,10 +23,11 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-import fourtrack
+from fourtrack._version import __version__
 from fourtrack.study.datasets import CONVENTIONS
 from fourtrack.sweeps import metrics as _metrics
-from fourtrack.sweeps.file import Sweep, SweepError, dimension_name
+from fourtrack.sweeps.file import Sweep
+from fourtrack.sweeps.keys import SweepError, dimension_name
 
 MANIFEST = "fourtrack-sweep.json"
 _CHUNK = re.compile(r"^chunk-(\d{6})\.nc$")
@@ -68,7 +69,7 @@ class SweepStore:
             self.batch = batch
             (self.path / "chunks").mkdir(parents=True, exist_ok=True)
             (self.path / "sweep.toml").write_text(sweep.text)
-            info = {"digest": sweep.digest, "fourtrack_version": fourtrack.__version__,
+            info = {"digest": sweep.digest, "fourtrack_version": __version__,
                     "n_points": sweep.n_points, "batch": batch, "dims": list(sweep.dims),
                     "shape": list(sweep.shape), "metrics": list(sweep.metrics)}
             tmp = manifest.with_name(MANIFEST + ".part")
@@ -161,7 +162,7 @@ def assemble(sweep: Sweep, parts: xr.Dataset) -> xr.Dataset:
         coords["sample"] = ("sample", np.arange(sweep.design.n_points))
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update(title="fourtrack sweep", sweep=sweep.text, sweep_file=sweep.source,
-                    fourtrack_version=fourtrack.__version__,
+                    fourtrack_version=__version__,
                     keys=json.dumps({d.name: list(d.keys) for d in sweep.dimensions}),
                     design=(json.dumps({"method": sweep.design.method,
                                         "samples": sweep.design.samples,

@@ -27,7 +27,7 @@ Approximations, stated: frequencies above :data:`F_TOP` are left out (tapered fr
 ``U_p(dOmega)`` (a line load on a half-space has no finite static deflection, but the
 spectrum is continuous); the line is cut at ``R``; the histories are periodic in the window
 (the ground must have settled before it wraps around, as the vehicles must for the passage).
-The static loads' part is :func:`~fourtrack.runtime.ground.track_on_ground.ground_histories`.
+The static loads' part is :func:`~fourtrack.runtime.ground.static_loads.ground_histories`.
 Accuracy: ``tests/test_ground_dynamic.py`` (stated in :func:`point_spectra`).
 """
 
@@ -38,22 +38,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from fourtrack.runtime import checks, resources
-from fourtrack.runtime.ground.green import (
-    N_LOG,
-    U_FROM,
-    U_TO,
-    FlexibilityPlane,
-    point_green,
-    strip_green,
-    strip_nodes,
-)
+from fourtrack.runtime.ground import green as _green
+from fourtrack.runtime.ground.static_loads import GroundHistories
 from fourtrack.runtime.ground.table import StiffnessTable
-from fourtrack.runtime.ground.track_on_ground import (
-    K_HI,
-    GroundError,
-    GroundHistories,
-    TrackOnGround,
-)
+from fourtrack.runtime.ground.track_on_ground import K_HI, GroundError, TrackOnGround
 from fourtrack.runtime.passage.window import Grid
 from fourtrack.runtime.track import stack
 
@@ -250,7 +238,7 @@ def _check_memory(plan: _Plan, n_points: int, where: str = "") -> None:
     """Refuse before allocating: the point-load Green's function (every frequency, its
     transform's nodes), the spectra of a group of frequencies and the points' spectra."""
     n_m = plan.omega.size
-    nodes = int(np.ceil((U_TO - U_FROM) * N_LOG))
+    nodes = int(np.ceil((_green.U_TO - _green.U_FROM) * _green.N_LOG))
     need = (resources.BASELINE + 16.0 * n_m * nodes * 2 + 6 * GROUP_BYTES
             + 16.0 * n_points * n_m)
     resources.check(f"{where}the ground's vibration of the dynamic forces", need,
@@ -267,8 +255,8 @@ def _point_spectra(tg, v, positions, P, plan: _Plan, pts, table) -> np.ndarray:
     b = 0.5 * tg.contact_width
     top = soil[0]
     c_slow = min(layer.shear_wave_speed for layer in soil)
-    plane = FlexibilityPlane.build(soil, plan.omega[0], plan.omega[-1])
-    green = point_green(plane, plan.omega, top.thickness, top.shear_wave_speed)
+    plane = _green.FlexibilityPlane.build(soil, plan.omega[0], plan.omega[-1])
+    green = _green.point_green(plane, plan.omega, top.thickness, top.shear_wave_speed)
     distances, which = np.unique(np.abs(pts[:, 1]), return_inverse=True)
     U = np.zeros((pts.shape[0], plan.omega.size), complex)
     for rows in _groups(plan, GROUP_BYTES, P.shape[1]):
@@ -279,8 +267,8 @@ def _point_spectra(tg, v, positions, P, plan: _Plan, pts, table) -> np.ndarray:
         s = dx * np.arange(n_r + 1)
         within = s[None, :] <= plan.R[rows][:, None]
         weight = np.where(within, dx * np.where(s > 0, 1.0, 0.5), 0.0)
-        nodes = strip_nodes(float(plan.omega[rows].max()) / c_slow, b)
-        G = [strip_green(green, rows, np.broadcast_to(s, (rows.size, s.size)), y, b, nodes)
+        nodes = _green.strip_nodes(float(plan.omega[rows].max()) / c_slow, b)
+        G = [_green.strip_green(green, rows, np.broadcast_to(s, (rows.size, s.size)), y, b, nodes)
              * weight for y in distances]
         for p, xp in enumerate(pts[:, 0]):
             q = _line(k, plan.dk, coef, N, xp)
@@ -405,14 +393,3 @@ def track_fields(tg: TrackOnGround, v: float, positions, force_spectrum: np.ndar
 
 #: Bound (bytes) on the phases ``exp(i k x)`` of :func:`track_fields` held at once.
 PHASE_BYTES = 2 ** 26
-
-
-def force_spectrum(sim) -> np.ndarray:
-    """The dynamic contact forces' spectrum (n_Omega, wheels) on a passage's plain-window
-    grid, from its histories (which cover the whole window): the inverse of
-    :meth:`~fourtrack.runtime.passage.window.Grid.to_time`."""
-    grid = sim.grid
-    if grid is None or grid.decay or grid.n_time != grid.n:
-        raise GroundError("force_spectrum: needs a passage on the plain window, whole")
-    F = np.fft.rfft(sim.contact_force, axis=0) * grid.dt
-    return F * np.exp(-1j * grid.Omega.real * grid.t0)[:, None]

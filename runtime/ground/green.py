@@ -5,7 +5,7 @@ surface at a distance ``r`` (m) by (m/N)
 
     g(r, omega) = 1/(2 pi) int_0^inf kappa H_zz(kappa, omega) J_0(kappa r) dkappa,
 
-``H_zz`` the surface flexibility (:func:`~fourtrack.runtime.ground.stiffness.surface_flexibility`).
+``H_zz`` the surface flexibility (:func:`~fourtrack.runtime.ground.layers.surface_flexibility`).
 Where a track presses on the ground along a line, the vibration a few tens of metres away is
 a sum over that line of ``g`` averaged across the contact strip (:func:`strip_green`): one
 function of ``r`` per frequency serves every point and every position along the track,
@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fourtrack.runtime import checks, resources
+from fourtrack.runtime.ground import layers
 from fourtrack.runtime.ground import stiffness as ground
 from fourtrack.runtime.ground.table import _nodes, _stencil
 
@@ -69,7 +70,7 @@ class FlexibilityPlane:
     static: complex            # the top layer's C = (1 - nu) / (mu (1 + 2 i xi))
 
     @classmethod
-    def build(cls, profile: Sequence[ground.SoilLayer], omega_min: float, omega_max: float
+    def build(cls, profile: Sequence[layers.SoilLayer], omega_min: float, omega_max: float
               ) -> FlexibilityPlane:
         """The plane for ``omega_min <= omega <= omega_max`` (rad/s, > 0)."""
         xi = min(layer.damping_ratio for layer in profile)
@@ -149,9 +150,9 @@ def _kappa_h(profile, kappa: np.ndarray, omega: np.ndarray) -> np.ndarray:
 
     def chunk(s: int) -> None:
         sl = slice(s, s + step)
-        out[sl] = kappa[sl] * ground.surface_flexibility(profile, kappa[sl], omega[sl])
+        out[sl] = kappa[sl] * layers.surface_flexibility(profile, kappa[sl], omega[sl])
 
-    ground.in_threads(chunk, range(0, kappa.size, step))
+    resources.in_threads(chunk, range(0, kappa.size, step))
     return out
 
 

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fourtrack.runtime.ground.stiffness import SoilLayer
+from fourtrack.runtime.ground.layers import SoilLayer
 
 SOILS = Path(__file__).parent / "soils"
 _TOP = {"name", "description", "source", "layers", "half_space"}

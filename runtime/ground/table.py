@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fourtrack.runtime import checks, resources
+from fourtrack.runtime.ground import layers
 from fourtrack.runtime.ground import stiffness as ground
 
 #: Columns per unit ``u``: everywhere, and ``WAVE_DENSITY / xi`` more among the free waves.
@@ -97,7 +98,7 @@ class StiffnessTable:
     k_reach: float
 
     @classmethod
-    def build(cls, profile: Sequence[ground.SoilLayer], width: float, k_max: float,
+    def build(cls, profile: Sequence[layers.SoilLayer], width: float, k_max: float,
               omega_max: float, k_reach: float | None = None, k_min: float = 1e-7
               ) -> StiffnessTable:
         """The table for a contact ``width`` (m) serving ``|k| <= k_max`` (rad/m) and

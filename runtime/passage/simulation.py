@@ -29,7 +29,12 @@ import numpy as np
 
 from fourtrack.runtime import checks, resources
 from fourtrack.runtime.excitation.irregularity import CosineDip, Harmonic, SampledProfile
-from fourtrack.runtime.excitation.wheel import periodic_response
+from fourtrack.runtime.passage.dead_load import (
+    _dead_load_under_wheels,
+    _snapshot_dead_load,
+    dead_load,
+    static_poles,
+)
 from fourtrack.runtime.passage.fields import (
     along_track,
     deflection,
@@ -41,6 +46,7 @@ from fourtrack.runtime.passage.interaction import (
     InteractionError,
     contact_response,
 )
+from fourtrack.runtime.passage.periodic import periodic_response
 from fourtrack.runtime.passage.window import (
     AMPLIFICATION,
     DEFAULT_TOL,
@@ -186,47 +192,6 @@ class Simulation:
                                    - self.irregularity)))
 
 
-def dead_load(track: Track, train: Train, v: float, x: np.ndarray, t: np.ndarray,
-              layer: int = 0, g: float = 9.81, poles=None) -> np.ndarray:
-    """Moving dead load (eq. 22): deflection of ``layer`` at ``x`` (m) and times ``t`` (s).
-
-    ``w(x, t) = sum_i G_i G_layer(x - v t + l_i, Omega = 0, v)``; broadcasts ``x`` against
-    ``t``.  Exact (residues); at ``v = 0`` the static deflection.  ``poles``: the track's
-    pole expansion at ``Omega = 0`` and ``v`` (:func:`static_poles`), if already at hand.
-    """
-    loads = train.static_wheel_loads(g)
-    xi = np.asarray(x, dtype=float) - v * np.asarray(t, dtype=float)
-    poles = static_poles(track, v) if poles is None else poles
-    total = 0.0
-    for load, l in zip(loads, train.wheel_positions, strict=True):
-        total = total + load * poles.greens(xi + l, layer)[0]
-    return np.real(total)
-
-
-def static_poles(track: Track, v: float):
-    """The track's pole expansion at ``Omega = 0`` (the moving dead load's), checked against
-    the critical speeds."""
-    track.check_speed(v)
-    return track.poles(np.zeros(1), v)
-
-
-def _dead_load_under_wheels(track: Track, train: Train, v: float, g: float, poles
-                            ) -> tuple[np.ndarray, np.ndarray]:
-    """Static wheel loads (N) and the rail under each wheel from them (m): ``sum_j G_j
-    A_ij(Omega = 0)``, constant in the moving frame."""
-    static = train.static_wheel_loads(g)
-    A0 = poles.matrix(train.wheel_positions)[0]
-    return static, np.real(A0) @ static
-
-
-def _snapshot_dead_load(track: Track, train: Train, v: float, sx: np.ndarray, st: np.ndarray,
-                        g: float, poles) -> np.ndarray:
-    """Moving dead load of every layer along ``sx`` at the times ``st``, (n_t, layers, n_x)."""
-    layers = range(len(track.layers))
-    return np.array([[dead_load(track, train, v, sx, ts, layer, g, poles) for layer in layers]
-                     for ts in st]).reshape(st.size, len(layers), sx.size)
-
-
 def simulate(track: Track, train: Train, v: float, irregularity, points=(),
              tol: float = DEFAULT_TOL, f_max: float | None = None,
              duration: float | None = None,
@@ -244,7 +209,7 @@ def simulate(track: Track, train: Train, v: float, irregularity, points=(),
     grid (:func:`choose_grid`), unless a ``grid`` chosen already is given (a study's plan).
 
     ``wheel_irregularities`` (``{wheel index: WheelFlat | PolygonalWheel}``) adds the periodic
-    steady state they cause (:func:`~fourtrack.runtime.excitation.wheel.periodic_response`)
+    steady state they cause (:func:`~fourtrack.runtime.passage.periodic.periodic_response`)
     to the contact forces, the wheels, the layers under the contacts and the irregularity
     columns (which then hold ``dw + dr``), the vehicle DOFs, the fixed-point histories and the
     snapshots (uniform ``snapshot_x``).

@@ -14,7 +14,8 @@ implicit differentiation (``r_p = -D_p(r) / D'(r)``) then gives
 so that ``d alpha / dp = 2 pi i sum_{Im r > 0} d/dp Res_r`` -- the receptance's residue sum
 differentiated term by term; the Green's function at an offset ``xi`` adds ``i xi Res r_p``
 to each term (:meth:`PoleGradient.greens_gradient`), and the passage's contact forces follow
-through the contact solve (:func:`contact_force_gradient`).  Exact up to rounding: tested
+through the contact solve (:mod:`fourtrack.runtime.passage.sensitivities`).  Exact up to
+rounding: tested
 against fourth-order central differences to 1e-8 of each derivative's largest value for
 every parameter of the one-, two- and three-layer catalog tracks at rest and at 80 m/s, and
 of ``simulate``'s contact forces for the slab track (1e-8); for the four-layer
@@ -25,14 +26,17 @@ limit the check to ``|error| p <= 1e-8 max |G|``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from fourtrack.runtime import checks
+from fourtrack.runtime.track import polynomials, stack
 from fourtrack.runtime.track import roots as _roots
-from fourtrack.runtime.track import stack
 from fourtrack.runtime.track.receptance import REAL_AXIS_TOL, pole_expansion
-from fourtrack.runtime.track.track import Track
+
+if TYPE_CHECKING:     # annotations only: Track itself calls receptance_gradient
+    from fourtrack.runtime.track.track import Track
 
 
 @dataclass(frozen=True)
@@ -77,7 +81,7 @@ def _entries(ms: stack.MovingStack, Omega: np.ndarray, v: float, track: Track,
             empty = np.zeros((0,) + roots.shape, complex)
             return np.zeros(0, int), (empty, empty)
         arr = np.array([flat(grads[names[i]][group][j]) for i in idx])
-        return np.array(idx), stack._horner(arr, roots)
+        return np.array(idx), polynomials.horner(arr, roots)
 
     av = [at(x) for x in a]
     dv = [at(x) for x in d]
@@ -300,66 +304,3 @@ def receptance_gradient(track: Track, Omega: np.ndarray, v: float,
     values = 1j * np.where(upper, g.residues, 0).sum(axis=-1)
     gradient = 1j * np.where(upper, g.d_residues, 0).sum(axis=-1)
     return ReceptanceGradient(values=values, gradient=gradient, names=g.names)
-
-
-@dataclass(frozen=True)
-class PassageGradient:
-    """Dynamic contact forces of a passage and their exact parameter derivatives.
-
-    ``time`` (n_t,) s, ``contact_force`` (n_t, m) N, ``gradient`` (P, n_t, m) N per SI unit
-    of each parameter in ``names``, on the grid ``grid`` (that of :func:`simulate`)."""
-
-    time: np.ndarray
-    contact_force: np.ndarray
-    gradient: np.ndarray
-    names: tuple[str, ...]
-    grid: object
-
-
-def contact_force_gradient(track: Track, train, v: float, irregularity, tol: float | None = None,
-                           parameters: tuple[str, ...] | None = None,
-                           grid=None) -> PassageGradient:
-    """The passage's dynamic contact forces (as :func:`~fourtrack.runtime.passage.simulation.simulate`
-    computes them, on the same grid) and their exact derivatives with respect to the track's
-    parameters.
-
-    Through the contact solve (eq. 42, ``S w = b dw`` with ``S = I + A K*``): ``K*`` and the
-    excitation do not depend on the track, so ``dw = S^-1 (dA/dp) N`` and ``dN = -K* dw``,
-    with ``dA_ij / dp = dG(l_j - l_i) / dp`` from the poles' derivatives.  The ``m x m``
-    system is solved densely per frequency, so this is for a vehicle or a few (the memory
-    plan refuses what does not fit).
-    """
-    from dataclasses import replace
-
-    from fourtrack.runtime import resources
-    from fourtrack.runtime.passage.interaction import excitation, times_blocks, vehicle_forces
-    from fourtrack.runtime.passage.simulation import irregularity_spectrum
-    from fourtrack.runtime.passage.window import DEFAULT_TOL, choose_grid
-
-    tol = DEFAULT_TOL if tol is None else tol
-    if grid is None:
-        grid = choose_grid(train, v, irregularity, tol)
-    grid = replace(grid, t0=np.floor(grid.t0 / grid.dt + 1e-9) * grid.dt)   # as simulate
-    names = tuple(track.module.PARAMETERS) if parameters is None else tuple(parameters)
-    positions = train.wheel_positions
-    m, B, P = positions.size, grid.Omega.size, len(names)
-    resources.check("contact_force_gradient", resources.BASELINE + 16.0 * B * (4 * P * m * m
-                                                                                + P * m + 8 * m),
-                    {"frequencies": f"{B}", "wheels": f"{m}", "parameters": f"{P}"},
-                    "Use fewer parameters, a shorter train or a coarser tolerance.")
-    Omega = grid.Omega
-    g = pole_gradient(track, Omega, v, names)
-    xi = positions[None, :] - positions[:, None]
-    A = g.greens(xi)                                           # (B, m, m)
-    dA = g.greens_gradient(xi)                                 # (P, B, m, m)
-    blocks = train.wheel_impedance_blocks(Omega)
-    S = times_blocks(A, blocks)
-    S += np.eye(m)
-    dw = irregularity_spectrum(irregularity, Omega, v)
-    wheel = np.linalg.solve(S, excitation(Omega, positions, v, dw, None)[..., None])[..., 0]
-    force = vehicle_forces(blocks, wheel)
-    dwheel = np.linalg.solve(S[None], (dA @ force[None, ..., None]))[..., 0]   # (P, B, m)
-    dforce = np.stack([vehicle_forces(blocks, dwheel[p]) for p in range(P)])   # -K* dw
-    return PassageGradient(time=grid.time, contact_force=grid.to_time(force),
-                           gradient=np.stack([grid.to_time(dforce[p]) for p in range(P)]),
-                           names=names, grid=grid)

@@ -34,32 +34,7 @@ from types import ModuleType
 import numpy as np
 
 from fourtrack.runtime.track import roots as _roots
-
-
-def polymul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Product of polynomials ``a`` (..., p+1) and ``b`` (..., q+1), highest power first."""
-    if a.shape[-1] < b.shape[-1]:
-        a, b = b, a
-    p, q = a.shape[-1] - 1, b.shape[-1] - 1
-    shape = np.broadcast_shapes(a.shape[:-1], b.shape[:-1]) + (p + q + 1,)
-    out = np.zeros(shape, dtype=np.result_type(a, b))
-    for i in range(q + 1):  # the loop runs over the shorter factor (a few coefficients)
-        out[..., i:i + p + 1] += a * b[..., i:i + 1]
-    return out
-
-
-def polysub(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``a - b`` for polynomials of possibly different lengths, highest power first."""
-    n = max(a.shape[-1], b.shape[-1])
-    pad = [(0, 0)] * (a.ndim - 1)
-    a = np.pad(a, pad + [(n - a.shape[-1], 0)]) if a.shape[-1] < n else a
-    pad = [(0, 0)] * (b.ndim - 1)
-    b = np.pad(b, pad + [(n - b.shape[-1], 0)]) if b.shape[-1] < n else b
-    return a - b
-
-
-def _pad_front(p: np.ndarray, width: int) -> np.ndarray:
-    return np.pad(p, [(0, 0)] * (p.ndim - 1) + [(width - p.shape[-1], 0)])
+from fourtrack.runtime.track.polynomials import horner, pad_front, padded, polymul, polysub
 
 
 def assemble(diagonal: Sequence[np.ndarray], scales: Sequence[np.ndarray],
@@ -98,7 +73,7 @@ def assemble(diagonal: Sequence[np.ndarray], scales: Sequence[np.ndarray],
             lower = polymul(lower, polymul(supports[j - 1], scales[j]))
         nums.append(polymul(lower, trailing[j + 1]))
     width = max(p.shape[-1] for p in nums)
-    num = np.stack(np.broadcast_arrays(*[_pad_front(p, width) for p in nums]))
+    num = np.stack(np.broadcast_arrays(*[pad_front(p, width) for p in nums]))
     return num, trailing[0]
 
 
@@ -119,26 +94,8 @@ def degrees(module: ModuleType) -> tuple[tuple[int, ...], int]:
     return tuple(nums), sum(diag)
 
 
-def _horner(c: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Values and derivatives of polynomials ``c`` (..., B, d+1) at points ``z`` (B, m)."""
-    p = np.broadcast_to(c[..., :1], c.shape[:-2] + z.shape).astype(complex)
-    dp = np.zeros_like(p)
-    for i in range(1, c.shape[-1]):      # in place: no temporaries on the hot path
-        dp *= z
-        dp += p
-        p *= z
-        p += c[..., i:i + 1]
-    return p, dp
-
-
 #: Frequencies per chunk of :meth:`MovingStack.residues` (memory-bound array arithmetic).
 RESIDUE_CHUNK = 256
-
-
-def _padded(ps) -> np.ndarray:
-    """Polynomials (B, d_i + 1) of different degrees stacked as (len, B, max d + 1)."""
-    width = max(p.shape[-1] for p in ps)
-    return np.stack([_pad_front(p, width) for p in ps])
 
 
 @dataclass(frozen=True)
@@ -199,15 +156,15 @@ class MovingStack:
         """Diagonal (n, B, 5) and coupling (n-1, B, w) coefficients, zero-padded, for one
         batched evaluation of all entries."""
         empty = np.zeros((0,) + self.diagonal[0].shape[:1] + (1,), complex)
-        return _padded(self.diagonal), (_padded(self.coupling) if self.coupling else empty)
+        return padded(self.diagonal), (padded(self.coupling) if self.coupling else empty)
 
     def _ratios(self, rows: np.ndarray | slice, z: np.ndarray
                 ) -> tuple[np.ndarray, np.ndarray]:
         """``psi_j = phi_j / phi_{j+1}`` and ``psi_j'`` (n, len(rows), m) at ``z`` by the
         continued fraction ``psi_j = K'_jj - q_j / psi_{j+1}``."""
         diag, coup = self._stacked
-        a, da = _horner(diag[:, rows], z)
-        q, dq = _horner(coup[:, rows], z)
+        a, da = horner(diag[:, rows], z)
+        q, dq = horner(coup[:, rows], z)
         psi, dpsi = np.empty_like(a), np.empty_like(a)
         psi[-1], dpsi[-1] = a[-1], da[-1]
         for j in range(a.shape[0] - 2, -1, -1):
@@ -241,11 +198,11 @@ class MovingStack:
                  .residues(roots[b:b + RESIDUE_CHUNK]) for b in range(0, B, RESIDUE_CHUNK)],
                 axis=1)
         n = len(self.diagonal)
-        a, da = _horner(self._stacked[0], roots)
-        d, dd = _horner(_padded(self.scales), roots)
+        a, da = horner(self._stacked[0], roots)
+        d, dd = horner(padded(self.scales), roots)
         if n == 1:
             return (d[0] / da[0])[None]
-        z, dz = _horner(_padded(self.supports), roots)
+        z, dz = horner(padded(self.supports), roots)
         # K'_{j,j+1} = -z_j d_j and K'_{j+1,j} = -z_j d_{j+1}, with their k-derivatives
         up, dup = z * d[:-1], dz * d[:-1] + z * dd[:-1]
         dn, ddn = z * d[1:], dz * d[1:] + z * dd[1:]
