@@ -370,8 +370,8 @@ def bench_imports() -> None:
             "assert 'sympy' not in sys.modules; print(d)")
     row("fourtrack-import-runtime", subprocess_time(code, 5), None,
         note="import fourtrack.runtime.passage.simulation and .track in a new process")
-    code = ("import time, sys; t = time.perf_counter(); import fourtrack.cli; "
-            "fourtrack.cli.build_parser(); d = time.perf_counter() - t; "
+    code = ("import time, sys; t = time.perf_counter(); import fourtrack.cli.app; "
+            "fourtrack.cli.app.build_parser(); d = time.perf_counter() - t; "
             "assert 'sympy' not in sys.modules; print(d)")
     row("fourtrack-import-cli", subprocess_time(code, 5), None,
         note="import fourtrack.cli and build its parser")

@@ -177,6 +177,19 @@ def test_out_under_a_file_and_force_only_on_our_folders(tmp_path, capsys):
     assert (tmp_path / "mine" / "thesis.tex").read_text() == "precious"
 
 
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc")
+@pytest.mark.parametrize("argv", [
+    ["receptance", "rail_euler", "--parameters", "rail_euler_paper", "--speeds", "0",
+     "--frequencies", "10"],
+    ["sweep", str(ROOT / "examples" / "pad_stiffness_sweep.toml"), "--workers", "0"],
+])
+def test_out_where_no_folder_can_be_made(capsys, argv):
+    """/proc takes no new folder (even for root, whom os.access lets write anywhere)."""
+    code, err = run_cli([*argv, "--out", "/proc/fourtrack-out"], capsys)
+    assert_refused(code, err, ["--out /proc/fourtrack-out", "a folder cannot be created in "
+                               "/proc"])
+
+
 def test_force_replaces_an_earlier_output_with_a_manifest(tmp_path, capsys):
     path = write(tmp_path, GOOD)
     out = tmp_path / "out"

@@ -7,6 +7,7 @@ import argparse
 import math
 import os
 import sys
+import tempfile
 from pathlib import Path
 
 
@@ -78,6 +79,25 @@ def overrides(items: list[str]) -> dict[str, float]:
 MANIFEST = "fourtrack-manifest.json"
 
 
+def writable_place(text: str) -> None:
+    """Refuse (exit 2) an ``--out`` where no folder can be made: below a file, in a read-only
+    or virtual file system (``/proc``, ``/sys``), without the rights."""
+    out = Path(text)
+    parent = out if out.exists() else out.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise InputError(f"--out {text}: {parent} is a file, not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(f"--out {text}: {parent} is not writable")
+    try:    # what os.access cannot tell (/proc, a read-only mount, root's rights): try it
+        probe = tempfile.mkdtemp(prefix=".fourtrack-probe-", dir=parent)
+    except OSError as exc:
+        raise InputError(f"--out {text}: a folder cannot be created in {parent} "
+                         f"({exc.strerror}); choose a writable place") from None
+    os.rmdir(probe)
+
+
 def output_folder(text: str | None, force: bool) -> Path | None:
     """Check ``--out`` before anything is computed: a folder that can be created or written,
     empty, or (with ``--force``) an earlier fourtrack output (it has our manifest)."""
@@ -86,13 +106,7 @@ def output_folder(text: str | None, force: bool) -> Path | None:
     out = Path(text)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {text}: exists and is not a folder")
-    parent = out if out.exists() else out.parent
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir():
-        raise InputError(f"--out {text}: {parent} is a file, not a folder")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError(f"--out {text}: {parent} is not writable")
+    writable_place(text)
     if out.exists():
         entries = sorted(p.name for p in out.iterdir())
         if entries and not force:

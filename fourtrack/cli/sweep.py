@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fourtrack.cli.common import InputError, progress
+from fourtrack.cli.common import InputError, progress, writable_place
 
 
 def sweep(args: argparse.Namespace) -> int:
@@ -21,6 +21,11 @@ def sweep(args: argparse.Namespace) -> int:
                          "number of worker processes")
     if args.resume and not args.out:
         raise InputError("--resume continues the store given by --out; give --out STORE")
+    if args.out:
+        if Path(args.out).exists() and not Path(args.out).is_dir():
+            raise InputError(f"--out {args.out}: exists and is not a folder (a sweep's store "
+                             "is a folder)")
+        writable_place(args.out)
     sw = sweep_file.load_sweep(args.sweep)
     with progress(sw.n_points, "points", "point") as bar:
         ds = sweep_run.run_sweep(sw, args.out, args.workers, args.scheduler, args.resume,

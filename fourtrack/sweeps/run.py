@@ -114,8 +114,9 @@ def run(sweep: Sweep, store: SweepStore, workers: int | None = None,
     try:
         from dask.distributed import Client, LocalCluster, as_completed
     except ImportError:
-        raise SweepError("running a sweep on Dask needs dask and distributed: pip install "
-                         "'fourtrack[sweep]' (or run it in this process: --workers 0)") from None
+        raise SweepError("running a sweep on Dask needs dask and distributed, which fourtrack "
+                         "depends on but cannot import here: reinstall fourtrack (or run the "
+                         "sweep in this process: --workers 0)") from None
 
     n_workers = workers or os.cpu_count() or 1
     share = resources.budget() / n_workers

@@ -5,7 +5,7 @@ along it (here, equivalently by reciprocity, the transfer receptances ``G(x_n, o
 the track at rest, from the residue Green's function).  For one propagating wave,
 ``|G(x)|^2 = |G(0)|^2 exp(-2 beta x)`` and ``integral_0^inf |G(x)/G(0)|^2 dx = 1 / (2 beta)``,
 so the decay ``8.686 beta`` dB/m is ``4.343 / integral``; the standard's estimate replaces the
-integral by the sum over the measured positions,
+integral by the sum over the measured positions::
 
     DR = 4.343 / sum_n |A(x_n)|^2 / |A(x_0)|^2  dx_n        (dB/m),
 

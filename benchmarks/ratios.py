@@ -1,0 +1,89 @@
+"""Print the side-by-side table of an asv run: every benchmark's time, and the ratio of each
+fourtrack row to its baseline (from the same run).  ``python benchmarks/ratios.py
+[RESULTS.json]``; by default the newest result file under ``.asv/results``."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: (fourtrack row, baseline row, factor applied to the baseline, what the factor is)
+PAIRS = [
+    ("bench_receptance.Receptance.time_fourtrack_residues",
+     "bench_receptance.Receptance.time_baseline_eigvals", 1.0, ""),
+    ("bench_receptance.Receptance.time_fourtrack_residues",
+     "bench_receptance.Receptance.time_baseline_quad_vec_1e_9", 1.0, ""),
+    ("bench_receptance.Receptance.time_fourtrack_residues",
+     "bench_receptance.ReceptanceQuadPerFrequency.track_baseline_quad_default_scaled_to_4096",
+     1.0, "quad timed on 20 frequencies, scaled to 4096"),
+    ("bench_receptance.Receptance.time_fourtrack_residues",
+     "bench_receptance.ReceptanceQuadPerFrequency.track_baseline_quad_1e_10_scaled_to_4096",
+     1.0, "quad timed on 20 frequencies, scaled to 4096"),
+    ("bench_receptance.Receptance.time_fourtrack_quadrature",
+     "bench_receptance.Receptance.time_baseline_quad_vec_1e_9", 1.0, ""),
+    ("bench_rest.Fit.time_fit(exact)", "bench_rest.Fit.time_fit(2-point)", 1.0,
+     "finite-difference Jacobian"),
+    ("bench_ground.Stiffness.time_fourtrack_ground_stiffness_512x64",
+     "bench_ground.Stiffness.time_baseline_ground_stiffness_quad_vec_4_points", 512 * 64 / 4,
+     "adaptive rule on 4 points, scaled to the 32768 points"),
+    ("bench_ground.Passage.time_fourtrack_ground_passage_bogie_dip_70",
+     "bench_ground.Passage.time_baseline_ground_green_direct_Kg_per_frequency", 797.0,
+     "one frequency with K_g afresh, x the passage's 797 Green's function nodes"),
+    ("bench_passage.Fig7Passage.time_simulate(fixed-point-x0, 0.0001)",
+     "bench_passage.Fig7Passage.time_simulate(no-point, 0.0001)", 1.0,
+     "the fixed point's cost (target: at most 3x)"),
+    ("bench_passage.Fig7Passage.time_simulate(fixed-point-x0, 1e-06)",
+     "bench_passage.Fig7Passage.time_simulate(no-point, 1e-06)", 1.0,
+     "the fixed point's cost at 1e-6 (target: at most 3x)"),
+]
+
+
+def rows(path: Path) -> dict[str, float]:
+    """``name(params)`` -> the benchmark's result (the median of its samples, as asv keeps
+    it); None where it failed."""
+    data = json.loads(path.read_text())
+    columns = data.get("result_columns", ["result", "params"])
+    out = {}
+    for name, entry in data["results"].items():
+        entry = dict(zip(columns, entry, strict=False)) if isinstance(entry, list) else entry
+        results, params = entry.get("result"), entry.get("params") or []
+        if not isinstance(results, list):
+            results = [results]
+        combos = list(itertools.product(*params)) if params else [()]
+        for combo, value in zip(combos, results, strict=False):
+            key = name + (f"({', '.join(str(c).strip(chr(39)) for c in combo)})" if combo else "")
+            out[key] = value
+    return out
+
+
+def newest() -> Path:
+    files = [p for p in (ROOT / ".asv" / "results").rglob("*.json") if p.name != "machine.json"]
+    if not files:
+        sys.exit("no asv results: run `bash scripts/bench` first")
+    return max(files, key=lambda p: p.stat().st_mtime)
+
+
+def main(argv: list[str]) -> int:
+    path = Path(argv[0]) if argv else newest()
+    r = rows(path)
+    print(f"# {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}")
+    width = max(len(k) for k in r)
+    for k in sorted(r):
+        v = r[k]
+        print(f"{k:<{width}}  {'failed' if v is None else f'{v:10.4g}'}")
+    print("\n# ratios (baseline / fourtrack: > 1 means fourtrack is faster)")
+    for ours, base, factor, note in PAIRS:
+        a, b = r.get(ours), r.get(base)
+        if a is None or b is None:
+            print(f"{ours}  vs  {base}: not in this run")
+            continue
+        print(f"{ours}\n    vs {base}: {b * factor / a:10.3g}x" + (f"  ({note})" if note else ""))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
