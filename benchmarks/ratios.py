@@ -39,7 +39,9 @@ PAIRS = [
     ("bench_passage.Fig7Passage.time_simulate(fixed-point-x0, 1e-06)",
      "bench_passage.Fig7Passage.time_simulate(no-point, 1e-06)", 1.0,
      "the fixed point's cost at 1e-6 (target: at most 3x)"),
-]
+] + [(f"bench_passage.Trains.time_simulate({c}, False)",
+       f"bench_more.BigTrains.track_seconds({c}-car{'s' if c > 1 else ''}-dense)", 1.0,
+       "the dense m x m solve of the whole train") for c in (1, 2, 8)]
 
 
 def rows(path: Path) -> dict[str, float]:

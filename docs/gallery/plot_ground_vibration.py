@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt
 from fourtrack.study import ground_vibration
 from fourtrack.study.scenario import load_scenario
 
-root = Path.cwd() if (Path.cwd() / "examples").is_dir() else Path(__file__).parents[2]
+root = next(p for p in (Path.cwd(), *Path.cwd().parents) if (p / "examples").is_dir())
 scenario = load_scenario(root / "examples" / "soft_soil_passage.toml")
 r = ground_vibration.study(scenario)[0]
 h = r.histories

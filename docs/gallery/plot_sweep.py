@@ -13,7 +13,7 @@ import matplotlib.pyplot as plt
 
 import fourtrack
 
-root = Path.cwd() if (Path.cwd() / "examples").is_dir() else Path(__file__).parents[2]
+root = next(p for p in (Path.cwd(), *Path.cwd().parents) if (p / "examples").is_dir())
 study = fourtrack.sweep(root / "examples" / "pad_stiffness_sweep.toml", workers=0)
 peak = study.peak_contact_force.max("wheel") / 1e3
 

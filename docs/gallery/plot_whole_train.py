@@ -2,7 +2,7 @@
 A whole train: two four-axle cars over a dip
 ============================================
 
-Two cars of four wheelsets each (the bogies of Table 3) at 80 m/s over the same 2 m dip:
+Two cars of four wheelsets each (the bogies of Table 3), 26.4 m apart, at 80 m/s over the same 2 m dip:
 each wheel meets the dip in turn, and the wheels that have passed it still feel it through
 the track.  The contact solve of the whole train takes the rail's waves from wheel to wheel.
 """
@@ -13,7 +13,7 @@ import fourtrack
 
 track = fourtrack.Track.from_catalog("slab_track", "slab_track_paper")
 car = fourtrack.Vehicle.from_catalog("car_10dof", "car_10dof_paper_table3")
-second = fourtrack.Vehicle.from_catalog("car_10dof", "car_10dof_paper_table3", position=20.0)
+second = fourtrack.Vehicle.from_catalog("car_10dof", "car_10dof_paper_table3", position=26.4)
 train = fourtrack.Train((car, second))
 sim = fourtrack.simulate(track, train, 80.0, fourtrack.CosineDip(-1.0, 2.0, 1e-3))
 
