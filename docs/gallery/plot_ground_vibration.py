@@ -21,7 +21,7 @@ h = r.histories
 
 fig, ax = plt.subplots(figsize=(7, 4))
 for j, (x, y) in enumerate(h.points):
-    ax.plot(h.time, 1e3 * h.displacement[j], label=f"x = {x:g} m, y = {y:g} m")
+    ax.plot(h.t, 1e3 * h.displacement[j], label=f"x = {x:g} m, y = {y:g} m")
 ax.set(xlabel="time (s)", ylabel="vertical displacement (mm, down)",
        title=f"ground surface, bogie at {r.speed:g} m/s on soft soil")
 ax.legend()
