@@ -285,7 +285,7 @@ def _nested(a: np.ndarray, scalar: bool) -> list:
 
 
 def passage_json(ds: xr.Dataset, scalar_speed: bool = True) -> dict:
-    """The machine-readable form of :func:`run` (keys documented in the README)."""
+    """The machine-readable form of :func:`run` (keys documented in docs/guide/json.md)."""
     extra = {}
     if "rms_contact_force" in ds:
         extra["stationary"] = stationary_json(ds)

@@ -25,7 +25,7 @@ def _nulled(values) -> list:
 def decay_json(d: DecayRate, track, bay: float) -> dict:
     """Keys ``band_centre_hz``, ``decay_rate_db_per_m`` (``null`` where the validity rule
     fails), ``exact_decay_db_per_m``, ``far_level_db``, ``iso3095_limit_db_per_m`` and
-    ``passes`` (``null``: no limit table is shipped, see the README), positions."""
+    ``passes`` (``null``: no limit table is shipped, see docs/reference/limits.md), positions."""
     return {
         "conventions": CONVENTIONS, "track": track.module.NAME,
         "track_parameters": track.parameters.label, "bay_m": bay,
