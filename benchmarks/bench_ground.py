@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+import fourtrack
+
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
@@ -63,9 +65,9 @@ class Passage:
 
         _, _, self.tg = _soil_and_track()
         self.gp, self.mg = ground_passage, moving_green
-        bogie = __import__("fourtrack").Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper")
-        self.train = __import__("fourtrack").Train((bogie,))
-        self.dip = __import__("fourtrack").CosineDip(10.0, 2.0, 1e-3)
+        bogie = fourtrack.Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper")
+        self.train = fourtrack.Train((bogie,))
+        self.dip = fourtrack.CosineDip(10.0, 2.0, 1e-3)
         self.xi = ground_passage.separations(self.train.wheel_positions)[0]
 
     def time_fourtrack_ground_passage_bogie_dip_70(self):

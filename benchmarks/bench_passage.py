@@ -2,7 +2,6 @@
 compare): the paper's Fig. 7 bogie over the 2 m dip at 80 m/s, with and without the fixed
 point ``x = 0``, at the default tolerance and at 1e-6; whole trains of the catalog car."""
 
-import tomllib
 from pathlib import Path
 
 import fourtrack
@@ -47,7 +46,6 @@ class Fig7EndToEnd:
     def setup(self):
         self.path = Path("/tmp/fourtrack-asv-fig7.toml")
         self.path.write_text(_fig7_scenario())
-        tomllib.loads(self.path.read_text())
 
     def time_warm(self):
         fourtrack.run_scenario(self.path)
