@@ -1,0 +1,100 @@
+"""The time loop of a nonlinear passage: vehicles, track convolution and Hertz contact.
+
+At step ``n`` the rail under the wheels is ``u[n] = h[0] N[n] + (what the earlier forces
+left)``; the earlier forces' part is kept as a uniformly partitioned convolution: the
+forces of each finished block of ``B`` steps are convolved with the whole impulse response
+by one FFT of size ``F >= L + B`` and added to a buffer of the rail's future displacements,
+and the forces of the current block act through ``h[1:B]`` directly.  A step therefore
+costs ``O(m^2 (B + F log F / B))`` operations for ``m`` wheels, whatever the passage's
+length (no growing convolution), and the result equals the direct convolution to rounding.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fourtrack.runtime import resources
+from fourtrack.runtime.contact.hertz import solve_forces
+from fourtrack.runtime.contact.impulse import ContactImpulses
+from fourtrack.runtime.contact.vehicles import Newmark
+
+
+@dataclass(frozen=True)
+class Histories:
+    """Per step ``(n_t, m)``: dynamic contact forces (N), wheel displacements (m), rail
+    under the wheels (m), compressions (m); vehicle DOFs ``(n_t, n_dofs)``."""
+
+    force: np.ndarray
+    wheel: np.ndarray
+    rail: np.ndarray
+    compression: np.ndarray
+    dofs: np.ndarray
+
+
+def block_size(L: int) -> int:
+    """``B ~ sqrt(L)`` balances the direct part against the FFTs, 16 to 512."""
+    return int(np.clip(2 ** np.round(np.log2(np.sqrt(max(L, 1)))), 16, 512))
+
+
+def stepping_bytes(n_steps: int, m: int, L: int, n_dofs: int) -> float:
+    """Peak memory of :func:`step_passage` (bytes)."""
+    B = block_size(L)
+    F = int(2 ** np.ceil(np.log2(L + B)))
+    return (16.0 * (F // 2 + 1) * m * m + 8.0 * B * m * m + 8.0 * (n_steps + F) * m
+            + 8.0 * n_steps * (4 * m + n_dofs))
+
+
+def step_passage(imp: ContactImpulses, vehicle: Newmark, excitation: np.ndarray,
+                 P0: np.ndarray, C_H: np.ndarray, d0: np.ndarray) -> Histories:
+    """Run the passage: ``excitation (n_t, m)`` is ``dw + dr`` at each wheel and step (m),
+    zero at step 0 (the static state)."""
+    n_t, m = excitation.shape
+    L = imp.memory
+    B = block_size(L)
+    F = int(2 ** np.ceil(np.log2(L + B)))
+    n_dofs = vehicle.mats.M.shape[0]
+    resources.check("the nonlinear passage", resources.BASELINE
+                    + stepping_bytes(n_t, m, L, n_dofs),
+                    {"time steps": str(n_t), "wheels": str(m),
+                     "track memory": f"{L} steps ({L * imp.dt:.3g} s)"},
+                    "Shorten the passage, use a longer time step or fewer vehicles.")
+    h = np.zeros((F, imp.h.shape[2]))
+    h[:L] = imp.h[0]
+    Hf = np.fft.rfft(h, axis=0)[:, imp.pairs]                     # (F/2+1, m, m)
+    near = np.zeros((B, m, m))
+    near[:min(B, L)] = imp.matrix(slice(0, min(B, L)))
+    h0 = near[0].copy()
+    # the block's own forces act through h[1:B]: as one (m, (B-1) m) matrix on the reversed
+    # forces of the block, newest first
+    near_flat = near[1:].transpose(1, 0, 2).reshape(m, (B - 1) * m)
+    S = vehicle.S + h0
+    future = np.zeros((n_t + F, m))
+    force = np.zeros((n_t, m))
+    wheel = np.zeros((n_t, m))
+    rail = np.zeros((n_t, m))
+    comp = np.zeros((n_t, m))
+    dofs = np.zeros((n_t, n_dofs))
+    recent = np.zeros((B, m))            # recent[k - 1] = N[n - k] within the block
+    N = np.zeros(m)
+    for b0 in range(1, n_t, B):          # step 0 is the static state
+        b1 = min(b0 + B, n_t)
+        recent[:] = 0.0
+        for n in range(b0, b1):
+            w_star = vehicle.predict()
+            u_star = future[n] + near_flat @ recent[:-1].reshape(-1)
+            c = w_star - u_star - excitation[n]
+            N = solve_forces(c, S, P0, C_H, d0, N)
+            vehicle.advance(N)
+            recent[1:] = recent[:-1]
+            recent[0] = N
+            force[n] = N
+            wheel[n] = w_star - vehicle.S @ N
+            rail[n] = u_star + h0 @ N
+            comp[n] = c - S @ N
+            dofs[n] = vehicle.x
+        X = np.fft.rfft(force[b0:b1], n=F, axis=0)                # (F/2+1, m)
+        y = np.fft.irfft((Hf @ X[:, :, None])[..., 0], n=F, axis=0)
+        future[b1:b0 + F] += y[b1 - b0:]
+    return Histories(force, wheel, rail, d0 + comp, dofs)
