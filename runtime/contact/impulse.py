@@ -182,6 +182,6 @@ def _longer_period(tail: np.ndarray, n_p: int, tol: float, max_period: int) -> i
 
 def _fast_period(n: float) -> int:
     """An even FFT length of at least ``n`` with small prime factors."""
-    from scipy.fft import next_fast_len     # here: scipy.fft's import costs at import time
+    from scipy.fft import next_fast_len  # here: scipy.fft's import costs at import time
 
     return 2 * next_fast_len(int(np.ceil(n / 2)), real=True)

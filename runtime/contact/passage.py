@@ -20,16 +20,17 @@ convolutions of the force histories.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from fourtrack.runtime import checks
 from fourtrack.runtime.contact.hertz import static_compression
 from fourtrack.runtime.contact.impulse import contact_impulses
+from fourtrack.runtime.contact.points import fixed_point_history
 from fourtrack.runtime.contact.stepping import step_passage
 from fourtrack.runtime.contact.vehicles import Newmark, train_matrices
-from fourtrack.runtime.passage.dead_load import _dead_load_under_wheels, static_poles
+from fourtrack.runtime.passage.dead_load import _dead_load_under_wheels, dead_load, static_poles
 from fourtrack.runtime.track.track import Track
 from fourtrack.runtime.vehicle.train import Train
 
@@ -65,6 +66,15 @@ class ContactPassage:
     coefficient: np.ndarray
     time_step: float
     track_memory: float
+    points: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    point_displacement: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    point_dead_load: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    # no snapshots along the track (yet): empty, in the shapes of the linear model's
+    snapshot_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    snapshot_x: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    snapshots: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0)))
+    snapshot_dead_load: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0)))
+    grid = None
 
     @property
     def total_contact_force(self) -> np.ndarray:
@@ -95,9 +105,26 @@ class ContactPassage:
             out.append(intervals)
         return out
 
+    @property
+    def contact_residual(self) -> float:
+        """``max |delta - (P / C_H)^(2/3)|`` (m) where the wheels touch: how well Hertz's law
+        holds at the steps (Newton's tolerance), the counterpart of the linear model's
+        contact residual."""
+        P = np.maximum(self.total_contact_force, 0.0)
+        on = self.compression > 0
+        err = np.abs(self.compression - (P / self.coefficient) ** (2 / 3))
+        return float(err[on].max()) if on.any() else 0.0
+
+    @property
+    def accuracy(self) -> str:
+        return (f"time stepping at dt = {self.time_step:.3g} s (Newmark average acceleration "
+                "for the vehicles, the track's exact convolution for forces linear between "
+                "steps, Hertz's law by Newton at each step): second order in dt; the track's "
+                f"impulse responses kept for {self.track_memory:.3g} s")
+
     def contact_loss(self) -> tuple[np.ndarray, np.ndarray]:
         """Per wheel: the smallest total force (N, >= 0) and the time without contact (s)."""
-        lost = np.array([sum(b - a for a, b in iv) for iv in self.contact_losses()])
+        lost = np.array([sum(b - a for a, b in iv) for iv in self.contact_losses()], float)
         return self.total_contact_force.min(axis=0), lost
 
 
@@ -119,7 +146,8 @@ def default_time_step(v: float, irregularity=None, wheel_irregularities=None) ->
 def hertz_passage(track: Track, train: Train, v: float, coefficient, t_end: float,
                   irregularity=None, wheel_irregularities: dict | None = None,
                   t_start: float | None = None, time_step: float | None = None,
-                  g: float = 9.81, tol: float = 1e-6) -> ContactPassage:
+                  g: float = 9.81, tol: float = 1e-6, points=(),
+                  point_margin: float = 10.0) -> ContactPassage:
     """The passage of ``train`` at ``v`` (m/s) with Hertz's law (module docstring).
 
     Parameters
@@ -140,6 +168,9 @@ def hertz_passage(track: Track, train: Train, v: float, coefficient, t_end: floa
         ``dt`` (s); default :func:`default_time_step`.
     tol : float
         Relative accuracy of the track's impulse responses (their memory and period).
+    points, point_margin
+        Fixed ``x`` (m) where the rail's history is wanted while the train is within
+        ``point_margin`` (m) (:mod:`~fourtrack.runtime.contact.points`).
     """
     v = checks.real("hertz_passage", "v", v, "m/s")
     if not (np.isfinite(v) and v > 0):
@@ -197,9 +228,15 @@ def hertz_passage(track: Track, train: Train, v: float, coefficient, t_end: floa
             if r_free + j not in keep:
                 out[:, r_free + j] = hist.rail[:, s.start + j] + r[:, s.start + j]
         dofs.append(out)
+    points = np.atleast_1d(np.asarray(points, dtype=float))
     return ContactPassage(time=t, positions=positions, contact_force=hist.force,
                           wheel_displacement=hist.wheel, rail_displacement=hist.rail,
                           layer_displacement=under, compression=hist.compression,
                           irregularity=r, static_load=P0, rail_dead_load=rail_static,
                           vehicle_dofs=dofs, coefficient=C_H, time_step=dt,
-                          track_memory=imp.memory * dt)
+                          track_memory=imp.memory * dt, points=points,
+                          point_displacement=fixed_point_history(
+                              track, v, positions, t, hist.force, imp.memory * dt, points,
+                              point_margin),
+                          point_dead_load=dead_load(track, train, v, points[None, :],
+                                                    t[:, None], g=g, poles=static0))
