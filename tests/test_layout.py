@@ -47,6 +47,10 @@ LAYERS = {
     # the rail on discrete supports: its own Green's functions, beside the continuous track
     "fourtrack.runtime.sleepers": {"fourtrack.runtime", "fourtrack.runtime.catalog",
                                    "fourtrack.runtime.track"},
+    # nonlinear contact in time: on the track's receptances and the vehicles' matrices
+    "fourtrack.runtime.contact": {"fourtrack.runtime", "fourtrack.runtime.catalog",
+                                  "fourtrack.runtime.track", "fourtrack.runtime.vehicle",
+                                  "fourtrack.runtime.excitation", "fourtrack.runtime.passage"},
 }
 RUNTIME = set(LAYERS)
 for _part in RUNTIME:                                 # the generated modules are the runtime's input

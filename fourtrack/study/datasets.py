@@ -73,6 +73,9 @@ def passage_dataset(scenario: Scenario, sims: Sequence[Simulation]) -> xr.Datase
             ("speed", W), np.stack([s.contact_loss()[0] for s in sims]), "N",
             "smallest static + dynamic contact force; below zero the wheel would lift off "
             "(the model assumes permanent contact)"),
+        "max_total_contact_force": var(
+            ("speed", W), np.stack([s.total_contact_force.max(axis=0) for s in sims]), "N",
+            "largest static + dynamic contact force"),
         "contact_loss_duration": var(
             ("speed", W), np.stack([s.contact_loss()[1] for s in sims]), "s",
             "time with a total contact force below zero (0: contact kept)"),
@@ -99,6 +102,16 @@ def passage_dataset(scenario: Scenario, sims: Sequence[Simulation]) -> xr.Datase
         "dof_unit": ("dof", dof_units),
     }
     ds = xr.Dataset(data, coords=coords)
+    # every interval without contact, per speed and wheel: ragged, so JSON in an attribute
+    ds.attrs["contact_losses"] = json.dumps([s.contact_losses() for s in sims])
+    hertz = scenario.contact is not None
+    ds.attrs["contact_model"] = (f"hertz: P = C_H delta^1.5, loss of contact allowed; "
+                                 f"{scenario.contact.source}" if hertz else
+                                 "linear: permanent contact (the vehicle's contact springs, or "
+                                 "rigid)")
+    if hertz:
+        ds["min_total_contact_force"].attrs["long_name"] = "smallest total contact force"
+        ds["contact_loss_duration"].attrs["long_name"] = "time without contact"
     if isinstance(scenario.irregularity, Harmonic):
         ds.attrs["steady_state_wavelength_m"] = scenario.irregularity.wavelength
     ds.attrs.update(
@@ -111,7 +124,8 @@ def passage_dataset(scenario: Scenario, sims: Sequence[Simulation]) -> xr.Datase
         **parameter_attrs(track, train),
         irregularity=repr(scenario.irregularity) if not hasattr(
             scenario.irregularity, "values") else "sampled profile",
-        accuracy=("steady state, exact" if sims[0].grid is None else
+        accuracy=(sims[0].accuracy if hasattr(sims[0], "accuracy") else
+                  "steady state, exact" if sims[0].grid is None else
                   f"grid chosen for tolerance {scenario.output.tolerance:g}: displacements "
                   "converge to about that fraction of their peak, contact forces to about "
                   f"{20 * scenario.output.tolerance ** 0.5:.2g} of theirs (like 20 sqrt(tol), "
@@ -307,6 +321,9 @@ def passage_json(ds: xr.Dataset, scalar_speed: bool = True) -> dict:
         "wheels": [],
         "points": [],
     }
+    losses = [[[list(iv) for iv in wheel] for wheel in per_speed]
+              for per_speed in json.loads(ds.attrs.get("contact_losses", "[]"))]
+    out["contact_model"] = ds.attrs.get("contact_model", "linear")
     for i in range(ds.sizes["wheel"]):
         w = ds.isel(wheel=i)
         out["wheels"].append({
@@ -316,8 +333,12 @@ def passage_json(ds: xr.Dataset, scalar_speed: bool = True) -> dict:
                                  else _series(w.rail_dead_load)),
             "min_total_contact_force_N": (float(w.min_total_contact_force[0]) if scalar_speed
                                           else _series(w.min_total_contact_force)),
+            "max_total_contact_force_N": (float(w.max_total_contact_force[0]) if scalar_speed
+                                          else _series(w.max_total_contact_force)),
             "contact_loss_s": (float(w.contact_loss_duration[0]) if scalar_speed
                                else _series(w.contact_loss_duration)),
+            "contact_losses": (losses[0][i] if scalar_speed
+                               else [per_speed[i] for per_speed in losses]),
             "contact_force_N": _nested(w.contact_force, scalar_speed),
             "displacement_m": _nested(w.wheel_displacement, scalar_speed),
             "rail_displacement_m": _nested(w.rail_displacement, scalar_speed),

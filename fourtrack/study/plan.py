@@ -135,6 +135,8 @@ def plan_passages(scenario: Scenario) -> StudyPlan:
     :class:`~fourtrack.runtime.resources.ResourceError` over the memory budget.
     """
     _check_soil_study(scenario)
+    if scenario.contact is not None:
+        return _plan_hertz(scenario)
     if scenario.soil is not None and not isinstance(scenario.irregularity, Harmonic):
         return _plan_on_ground(scenario)    # a harmonic steady state's axis is the same
     o, irr, train = scenario.output, scenario.irregularity, scenario.train
@@ -179,6 +181,38 @@ def plan_passages(scenario: Scenario) -> StudyPlan:
         plan[v] = grid
     return StudyPlan((lo, hi), plan,
                      {"t_start": lo, "duration": hi - lo, "f_max": f_top, "period": period})
+
+
+def _plan_hertz(scenario: Scenario) -> StudyPlan:
+    """A nonlinear study's common time axis: from rest (before any wheel meets an
+    irregularity) to the end of the passage window or of ``revolutions`` turns of the wheels
+    that carry irregularities, at one time step for every speed."""
+    from fourtrack.runtime.contact.passage import default_time_step
+    from fourtrack.runtime.contact.stepping import stepping_bytes
+
+    o, c, train = scenario.output, scenario.contact, scenario.train
+    rail = scenario.irregularity if c.rail else None
+    wheels = scenario.wheel_irregularities
+    speeds = scenario.speeds
+    dt = c.time_step or min(default_time_step(v, rail, wheels) for v in speeds)
+    start = min(0.0, *((np.floor(rail.extent[0] / v / dt) - 1) * dt for v in speeds)) \
+        if rail is not None else 0.0
+    ends = [output_window(scenario)[1]] if rail is not None or o.points else []
+    ends += [o.revolutions * max(w.circumference for w in wheels.values()) / min(speeds)] \
+        if wheels else []
+    lo, hi = o.time_range if o.time_range is not None else (start, max(ends))
+    t0 = min(start, lo)
+    n_t = (hi - t0) / dt + 1
+    n_dofs = sum(len(veh.module.DOFS) for veh in train.vehicles)
+    # the track's memory is not known before its impulse responses: 1 s, checked again then
+    resources.check(
+        f"{scenario.source}: the nonlinear passage", resources.BASELINE + len(speeds)
+        * stepping_bytes(int(n_t), train.n_wheels, int(1.0 / dt), n_dofs),
+        {"time steps": f"{n_t:.4g} per speed, from {t0:.4g} to {hi:.4g} s at dt = {dt:.3g} s",
+         "wheels": str(train.n_wheels)},
+        "Shorten the output (time_range, revolutions), use a longer time_step or fewer "
+        "vehicles.")
+    return StudyPlan((lo, hi), {}, {"t_start": t0, "t_end": hi, "time_step": dt})
 
 
 def output_window(scenario: Scenario) -> tuple[float, float]:
@@ -236,7 +270,17 @@ def _passage(scenario: Scenario, step: Step | None,
         tg = _track_on_ground(scenario)
         table = moving_green.stiffness_table(tg)      # the same for every speed
     for v in scenario.speeds:
-        if scenario.soil is not None and isinstance(scenario.irregularity, Harmonic):
+        if scenario.contact is not None:
+            from fourtrack.runtime.contact.passage import hertz_passage
+
+            c = scenario.contact
+            sims.append(hertz_passage(
+                scenario.track, scenario.train, v, c.coefficient,
+                irregularity=scenario.irregularity if c.rail else None,
+                wheel_irregularities=scenario.wheel_irregularities, g=o.gravity,
+                tol=o.tolerance, points=o.points, point_margin=o.point_margin,
+                **plan.time_args))
+        elif scenario.soil is not None and isinstance(scenario.irregularity, Harmonic):
             sims.append(ground_passage.steady_state(
                 tg, scenario.train, v, scenario.irregularity, g=o.gravity, table=table,
                 **plan.time_args))

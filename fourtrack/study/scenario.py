@@ -66,6 +66,21 @@ README's "Conventions".  Every key is listed below; unknown keys are errors::
                                       # ground-vibration` (with an irregularity, |y| at
                                       # least 1 m beyond the contact strip)
 
+    [contact]                         # optional: the wheel-rail contact law
+    model = "linear"                  # "linear" (default: permanent contact, the linearised
+                                      # law of the vehicle) or "hertz": P = C_H delta^1.5,
+                                      # loss of contact allowed, a passage in time from the
+                                      # static state (runtime/contact/)
+    coefficient = 9.38e10             # N/m^1.5, C_H of every wheel; default from the radii:
+    wheel_radius = 0.46               # m, default 0.46   C_H = (4/3) E* sqrt(R_e),
+    rail_radius = 0.30                # m, default 0.30   R_e = sqrt(R_wheel R_rail)
+    E = 2.1e11                        # Pa and -, defaults; E* = E / (2 (1 - nu^2))
+    nu = 0.3
+    time_step = 2.0e-5                # s, default: 5e-5, or 40 steps over the shortest dip,
+                                      # flat or polygon wavelength
+    # with "hertz", [output] revolutions = 2 sets how many turns of the wheel the output
+    # covers when a wheel carries an irregularity
+
     [soil]                            # the ground under a track whose last support is an
     parameters = "mezher_profile_3"   # impedance: a soil preset or soil file (TOML)
     contact_width = 3.0               # m, the full width of the track's contact with it
@@ -88,6 +103,7 @@ from fourtrack.runtime.excitation.irregularity import (
     Harmonic,
     SampledProfile,
 )
+from fourtrack.runtime.contact.hertz import hertz_coefficient
 from fourtrack.runtime.excitation.spectra import Spectrum
 from fourtrack.runtime.track.track import Track
 from fourtrack.runtime.vehicle.formation import list_trains, load_train
@@ -134,6 +150,7 @@ class Scenario:
     passage: bool = True          # a rail or wheel irregularity to run over (time histories)
     soil: object | None = None    # runtime.soil.SoilProfile under an impedance track
     contact_width: float | None = None   # m
+    contact: HertzContact | None = None  # None: the linear model (permanent contact)
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -238,8 +255,72 @@ def scenario_from_dict(data: Mapping, source: str = "<dict>", base: Path | None 
         raise r.fail("output", "f_max does not apply to a harmonic irregularity (a steady "
                                "state at one frequency)")
     soil, width = read_soil(r, data, track, output)
+    contact = read_contact(r, data, irregularity, "irregularity" in data, spectrum, soil,
+                           output)
     return Scenario(track=track, train=train, speeds=tuple(speeds), irregularity=irregularity,
                     output=output, source=source, text=text, scalar_speed="speed" in m,
                     spectrum=spectrum, spectrum_band=band, wheel_irregularities=wheels,
                     passage="irregularity" in data or bool(wheels), soil=soil,
-                    contact_width=width)
+                    contact_width=width, contact=contact)
+
+
+@dataclass(frozen=True)
+class HertzContact:
+    """``[contact] model = "hertz"``: ``C_H`` (N/m^1.5) of every wheel, the time step (s,
+    None: the default), where ``C_H`` came from (for the output)."""
+
+    coefficient: float
+    time_step: float | None
+    source: str
+    rail: bool            # a rail irregularity is given (else only wheels carry them)
+
+
+_CONTACT = {"model", "coefficient", "wheel_radius", "rail_radius", "E", "nu", "time_step"}
+
+
+def read_contact(r: Reader, data: Mapping, irregularity, rail: bool, spectrum, soil,
+                 output: Output) -> HertzContact | None:
+    """``[contact]``: None for the linear model (the default), else Hertz's law."""
+    c = r.table(data, "contact", _CONTACT, required=False)
+    model = c.get("model", "linear")
+    if model not in ("linear", "hertz"):
+        raise r.fail("contact", f"model = {model!r} is not allowed; allowed: 'linear' (permanent "
+                                "contact), 'hertz' (Hertz's law, loss of contact allowed)")
+    if model == "linear":
+        extra = sorted(set(c) - {"model"})
+        if extra:
+            raise r.fail("contact", f"{', '.join(extra)} apply to model = \"hertz\" only")
+        return None
+    for what, bad in (("a [spectrum] (a stationary random response, a linear result)",
+                       spectrum is not None),
+                      ("a [soil] (the ground's passages are linear)", soil is not None),
+                      ("a harmonic irregularity (a steady state; the nonlinear passage starts "
+                       "from rest: use a cosine_dip or sampled profile)",
+                       isinstance(irregularity, Harmonic)),
+                      ("[output] receptance (a property of the linear track; use `fourtrack "
+                       "receptance`)", bool(output.receptance_hz)),
+                      ("[output] snapshots (not computed for nonlinear passages)",
+                       bool(output.snapshot_times))):
+        if bad:
+            raise r.fail("contact", f"model = \"hertz\" does not combine with {what}")
+    if "coefficient" in c:
+        if set(c) & {"wheel_radius", "rail_radius", "E", "nu"}:
+            raise r.fail("contact", "give either coefficient or the radii (wheel_radius, "
+                                    "rail_radius, E, nu), not both")
+        C = r.number(c, "contact", "coefficient", positive=True)
+        source = f"coefficient = {C:.6g} N/m^1.5 (given)"
+    else:
+        R_w = r.number(c, "contact", "wheel_radius", default=0.46, positive=True)
+        R_r = r.number(c, "contact", "rail_radius", default=0.30, positive=True)
+        E = r.number(c, "contact", "E", default=2.1e11, positive=True)
+        nu = r.number(c, "contact", "nu", default=0.3, nonnegative=True)
+        if not nu < 0.5:
+            raise r.fail("contact", f"nu = {nu!r} must be in [0, 0.5)")
+        C = hertz_coefficient(R_w, R_r, E, nu)
+        source = (f"C_H = {C:.6g} N/m^1.5 from wheel radius {R_w:g} m, rail head radius "
+                  f"{R_r:g} m, E = {E:g} Pa, nu = {nu:g}")
+    dt = r.number(c, "contact", "time_step", auto=False, positive=True) if "time_step" in c \
+        else None
+    if dt is not None and not (1e-7 <= dt <= 1e-3):
+        raise r.fail("contact", f"time_step = {dt!r} s must be in [1e-7, 1e-3] s")
+    return HertzContact(coefficient=C, time_step=dt, source=source, rail=rail)

@@ -49,10 +49,11 @@ class Output:
     gravity: float = 9.81
     time_range: tuple[float, float] | None = None  # None: the passage window
     ground_points: tuple[tuple[float, float], ...] = ()   # (x, y) m, with a soil
+    revolutions: float = 2.0     # nonlinear contact: wheel turns the output covers
 
 
 TOP_KEYS = {"track", "vehicles", "train", "motion", "irregularity", "output", "title", "description",
-        "spectrum", "wheel_irregularities", "soil"}
+        "spectrum", "wheel_irregularities", "soil", "contact"}
 
 
 _SOIL = {"parameters", "contact_width"}
@@ -85,7 +86,8 @@ _IRREGULARITY = {
 
 
 _OUTPUT = {"points", "point_margin", "snapshot_times", "snapshot_x", "receptance", "tolerance",
-           "f_max", "gravity", "receptance_spacing", "time_range", "ground_points"}
+           "f_max", "gravity", "receptance_spacing", "time_range", "ground_points",
+           "revolutions"}
 
 
 class Reader:
@@ -379,4 +381,12 @@ def read_output(r: Reader, data: Mapping, track: Track) -> Output:
         snapshot_times=st, snapshot_x=sx, receptance_hz=rec, tolerance=tol,
         f_max=r.number(o, w, "f_max", auto=True, positive=True),
         gravity=r.number(o, w, "gravity", default=9.81, positive=True),
+        revolutions=_revolutions(r, o),
     )
+
+
+def _revolutions(r: Reader, o: Mapping) -> float:
+    n = r.number(o, "output", "revolutions", default=2.0, positive=True)
+    if not n <= 1000:
+        raise r.fail("output", f"revolutions = {n!r}: at most 1000 turns of the wheel")
+    return n

@@ -11,7 +11,8 @@ exactly a discrete convolution
 
 (``sinc x = sin x / x``: the transform of the hat).  ``h`` is computed by an inverse FFT of
 period ``n_period dt`` with the spectrum folded into the band ``|Omega| < pi / dt`` (five
-images: the hat's spectrum falls like ``Omega^-2`` and the receptance with it); the period
+images, the outermost tapered: the hat's spectrum falls like ``Omega^-2`` and the receptance
+with it); the period
 is doubled until the third quarter of it holds less than ``tol`` of the response (what it
 wraps onto the early samples), and the response is cut at its memory ``L``, beyond which
 every pair's remaining ``sum |h|`` is below ``tol`` of the point response's.
@@ -116,6 +117,11 @@ def contact_impulses(track: Track, v: float, positions: np.ndarray, dt: float,
         for p in range(-IMAGES, IMAGES + 1):
             idx = q + p * n_p
             lam = np.sinc(idx / n_p) ** 2          # sinc(Omega dt / 2) in numpy's sinc(x / pi)
+            if abs(p) == IMAGES:
+                # the outermost images tapered so that the folded spectrum stays continuous
+                # at the band's edges (cut abruptly, its jump there leaves a 1/k tail in h);
+                # the two tapers add up to one image
+                lam = lam * 0.5 * (1 + np.cos(np.pi * (np.abs(idx) / n_p - IMAGES + 0.5)))
             Aq = A[:, np.abs(idx)]
             folded += np.where(idx[:, None] >= 0, Aq, np.conj(Aq)) * lam[:, None]
         h = np.fft.irfft(folded, n=n_p, axis=1)              # (layers, n_p, n_sep)

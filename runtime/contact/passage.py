@@ -31,6 +31,7 @@ from fourtrack.runtime.contact.points import fixed_point_history
 from fourtrack.runtime.contact.stepping import step_passage
 from fourtrack.runtime.contact.vehicles import Newmark, train_matrices
 from fourtrack.runtime.passage.dead_load import _dead_load_under_wheels, dead_load, static_poles
+from fourtrack.runtime.passage.simulation import loss_intervals
 from fourtrack.runtime.track.track import Track
 from fourtrack.runtime.vehicle.train import Train
 
@@ -83,27 +84,7 @@ class ContactPassage:
     def contact_losses(self) -> list[list[tuple[float, float]]]:
         """Per wheel, every interval ``(t_start, t_end)`` (s) without contact, its ends
         interpolated linearly in the compression between the steps."""
-        out = []
-        t = self.time
-        for i in range(self.positions.size):
-            d = self.compression[:, i]
-            off = d <= 0
-            edges = np.diff(off.astype(int))
-            starts = list(np.nonzero(edges == 1)[0])
-            ends = list(np.nonzero(edges == -1)[0])
-            intervals = []
-            if off[0]:
-                starts.insert(0, None)
-            for k, s in enumerate(starts):
-                t0 = t[0] if s is None else t[s] + (t[s + 1] - t[s]) * d[s] / (d[s] - d[s + 1])
-                if k < len(ends):
-                    e = ends[k]
-                    t1 = t[e] + (t[e + 1] - t[e]) * d[e] / (d[e] - d[e + 1])
-                else:
-                    t1 = t[-1]
-                intervals.append((float(t0), float(t1)))
-            out.append(intervals)
-        return out
+        return loss_intervals(self.time, self.compression)
 
     @property
     def contact_residual(self) -> float:
@@ -239,4 +220,6 @@ def hertz_passage(track: Track, train: Train, v: float, coefficient, t_end: floa
                               track, v, positions, t, hist.force, imp.memory * dt, points,
                               point_margin),
                           point_dead_load=dead_load(track, train, v, points[None, :],
-                                                    t[:, None], g=g, poles=static0))
+                                                    t[:, None], g=g, poles=static0),
+                          snapshots=np.zeros((0, len(track.layers), 0)),
+                          snapshot_dead_load=np.zeros((0, len(track.layers), 0)))

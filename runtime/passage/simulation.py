@@ -178,6 +178,11 @@ class Simulation:
         lift off, which the model (permanent contact) does not allow for."""
         return self.static_load[None, :] + self.contact_force
 
+    def contact_losses(self) -> list[list[tuple[float, float]]]:
+        """Per wheel, every interval ``(t_start, t_end)`` (s) with a total force below zero
+        (where the wheel would lift off; the model keeps it on the rail)."""
+        return loss_intervals(self.time, self.total_contact_force)
+
     def contact_loss(self) -> tuple[np.ndarray, np.ndarray]:
         """Per wheel: the smallest total contact force (N) and how long (s) it is below
         zero on the time axis (0: the wheel keeps contact)."""
@@ -190,6 +195,23 @@ class Simulation:
         """``max |w_wheel - w_rail - dw|`` (m): how well eq. 23 holds in time."""
         return float(np.max(np.abs(self.wheel_displacement - self.rail_displacement
                                    - self.irregularity)))
+
+
+def loss_intervals(t: np.ndarray, contact: np.ndarray) -> list[list[tuple[float, float]]]:
+    """Per column of ``contact (n_t, m)`` (a compression or a total force: positive in
+    contact), the intervals ``(t_start, t_end)`` (s) where it is not, ends interpolated
+    linearly between the samples."""
+    out = []
+    for d in np.asarray(contact, dtype=float).T:
+        off = d <= 0
+        flips = np.nonzero(np.diff(off.astype(int)))[0]
+        ends = [float(t[k] + (t[k + 1] - t[k]) * d[k] / (d[k] - d[k + 1])) for k in flips]
+        if off[0]:
+            ends.insert(0, float(t[0]))
+        if off[-1]:
+            ends.append(float(t[-1]))
+        out.append(list(zip(ends[::2], ends[1::2], strict=True)))
+    return out
 
 
 def simulate(track: Track, train: Train, v: float, irregularity, points=(),
