@@ -14,7 +14,6 @@ imports the package's contact code.
 from __future__ import annotations
 
 import numpy as np
-
 from fe_rail import element_matrices, shape_functions
 
 

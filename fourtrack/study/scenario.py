@@ -98,12 +98,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from fourtrack.runtime.contact.hertz import hertz_coefficient
 from fourtrack.runtime.excitation.irregularity import (
     CosineDip,
     Harmonic,
     SampledProfile,
 )
-from fourtrack.runtime.contact.hertz import hertz_coefficient
 from fourtrack.runtime.excitation.spectra import Spectrum
 from fourtrack.runtime.track.track import Track
 from fourtrack.runtime.vehicle.formation import list_trains, load_train
