@@ -14,8 +14,8 @@ Each step solves, for the dynamic forces ``N = P - P0`` of all wheels at once,
 
 (``c``: the compression change with ``N = 0``, ``S``: the step's compliance of wheels and
 rail) by Newton's method from the previous step's forces.  The law is monotone and ``S``
-positive definite, so the root is unique; a Newton step that would cross into tension by
-more than the step itself is halved (the law's curvature is infinite at ``delta = 0``).
+positive definite, so the root is unique; a step into tension stops at ``N = -P0`` (no
+contact).
 """
 
 from __future__ import annotations
@@ -50,18 +50,26 @@ def solve_forces(c: np.ndarray, S: np.ndarray, P0: np.ndarray, C_H: np.ndarray,
                  d0: np.ndarray, N: np.ndarray, rtol: float = 1e-10,
                  max_iter: int = 60) -> np.ndarray:
     """The dynamic forces ``N`` (N) of the step equation (module docstring), from the guess
-    ``N``."""
-    scale = P0.max()
-    for _ in range(max_iter):
+    ``N``.
+
+    Newton's steps take the Jacobian's diagonal only while that converges (within one step
+    the wheels barely feel each other: waves between them take tens of steps), the whole
+    Jacobian after a few iterations."""
+    scale = rtol * P0.max()
+    diag = np.diagonal(S)
+    for it in range(max_iter):
         delta = d0 + c - S @ N
-        on = delta > 0
-        root = np.sqrt(np.where(on, delta, 0.0))
+        root = np.sqrt(np.maximum(delta, 0.0))
         g = N + P0 - C_H * root**3
-        if np.max(np.abs(g)) <= rtol * scale:
+        if np.max(np.abs(g)) <= scale:
             return N
-        J = S * (1.5 * C_H * root)[:, None]
-        J[np.diag_indices_from(J)] += 1.0
-        step = np.linalg.solve(J, g)
+        slope = 1.5 * C_H * root
+        if it < 8:
+            step = g / (1.0 + slope * diag)
+        else:
+            J = S * slope[:, None]
+            J.flat[::J.shape[0] + 1] += 1.0
+            step = np.linalg.solve(J, g)
         N = np.maximum(N - step, -P0)        # no tension: the force never drops below -P0
     raise ContactSolveError(f"the contact forces did not converge in {max_iter} Newton "
                             f"iterations (residual {np.max(np.abs(g)):.3g} N)")

@@ -103,27 +103,15 @@ def contact_impulses(track: Track, v: float, positions: np.ndarray, dt: float,
     n_p = int(2 ** np.ceil(np.log2(max(period / dt, 64))))
     max_period = _fast_period(2 * MAX_MEMORY / dt)
     while True:
-        n_band = n_p // 2
-        n_top = n_band + IMAGES * n_p + 1
+        # the folded spectra, the responses and their tails; the Green's functions' chunk
         resources.check(
             "the track's impulse responses at the contacts",
-            resources.BASELINE + 16.0 * n_top * (layers + 2) * (uniq.size + 24),
+            resources.BASELINE + 48.0 * n_p * layers * (uniq.size + 1)
+            + 16.0 * 16 * CHUNK * layers * (uniq.size + 1),
             {"FFT period": f"{n_p} samples ({n_p * dt:.3g} s at dt = {dt:.3g} s)",
              "wheel separations": str(uniq.size), "layers": str(layers)},
             "Use a longer time step, fewer vehicles, or a better damped track.")
-        A = _receptances(track, v, uniq, layers, 2 * np.pi / (n_p * dt), n_band, n_top)
-        q = np.arange(n_band + 1)
-        folded = np.zeros((layers, q.size, uniq.size), dtype=complex)
-        for p in range(-IMAGES, IMAGES + 1):
-            idx = q + p * n_p
-            lam = np.sinc(idx / n_p) ** 2          # sinc(Omega dt / 2) in numpy's sinc(x / pi)
-            if abs(p) == IMAGES:
-                # the outermost images tapered so that the folded spectrum stays continuous
-                # at the band's edges (cut abruptly, its jump there leaves a 1/k tail in h);
-                # the two tapers add up to one image
-                lam = lam * 0.5 * (1 + np.cos(np.pi * (np.abs(idx) / n_p - IMAGES + 0.5)))
-            Aq = A[:, np.abs(idx)]
-            folded += np.where(idx[:, None] >= 0, Aq, np.conj(Aq)) * lam[:, None]
+        folded = _folded(track, v, uniq, layers, n_p, dt)      # (layers, n_band + 1, n_sep)
         h = np.fft.irfft(folded, n=n_p, axis=1)              # (layers, n_p, n_sep)
         point = np.abs(h[:, :, zero]).sum(axis=1)[:, None]   # (layers, 1)
         # sum_{k' >= k} |h[k']| relative to the point response, largest over layers and pairs
@@ -144,8 +132,9 @@ def contact_impulses(track: Track, v: float, positions: np.ndarray, dt: float,
                 f"{tail[n_p // 2]:.2g} of the point response): the track is too lightly "
                 "damped for a passage in time; give its layers more damping, or a looser "
                 "tolerance")
-        n_p = (_longer_period(tail, n_p, tol, max_period) if not below.size else
-               _fast_period(min(max_period, 2.2 * below[0])))
+        # the crossing seen is early (the period folds the tail back): extrapolate the decay
+        n_p = max(_longer_period(tail, n_p, tol, max_period),
+                  _fast_period(min(max_period, 2.2 * below[0])) if below.size else 0)
     L = max(int(below[0]), 1)
     wrap = float(tail[n_p // 2])
     cut = float(tail[L])
@@ -154,32 +143,57 @@ def contact_impulses(track: Track, v: float, positions: np.ndarray, dt: float,
 
 
 IMAGE_STRIDE = 4    # the images (beyond the band) are smooth and small: every 4th frequency
+CHUNK = 4096        # frequencies at a time (the Green's functions' memory)
 
 
-def _receptances(track: Track, v: float, xi: np.ndarray, layers: int, dOmega: float,
-                 n_band: int, n_top: int) -> np.ndarray:
-    """``G_layer(xi, q dOmega)`` for ``q = 0 .. n_top - 1``, ``(layers, n_top, n_xi)``: on
-    every grid frequency in the band ``q <= n_band``, on every ``IMAGE_STRIDE``-th beyond it
-    (linearly interpolated: there the hat's spectrum weighs the images by less than 0.41
-    and the receptance is a small fraction of its peak)."""
-    coarse = np.arange(n_band, n_top + IMAGE_STRIDE, IMAGE_STRIDE)
-    q = np.concatenate([np.arange(n_band), coarse])
-    G = track.poles(q * dOmega, v).greens(xi, slice(0, layers))
-    out = np.empty((layers, n_top, xi.size), dtype=complex)
-    out[:, :n_band] = G[:, :n_band]
-    rest = np.arange(n_band, n_top)
-    pos = (rest - n_band) / IMAGE_STRIDE
-    i0 = np.minimum(pos.astype(int), coarse.size - 2)
-    frac = (pos - i0)[None, :, None]
-    Gc = G[:, n_band:]
-    out[:, n_band:] = (1 - frac) * Gc[:, i0] + frac * Gc[:, i0 + 1]
+def _weights(idx: np.ndarray, n_p: int, p: int) -> np.ndarray:
+    """The hat's spectrum ``sinc^2(Omega dt / 2)`` at the frequency indices ``idx`` of image
+    ``p``; the outermost images tapered so that the folded spectrum stays continuous at the
+    band's edges (cut abruptly, its jump there leaves a ``1/k`` tail in ``h``; the two tapers
+    add up to one image)."""
+    lam = np.sinc(idx / n_p) ** 2                 # numpy's sinc is sin(pi x) / (pi x)
+    if abs(p) == IMAGES:
+        lam = lam * 0.5 * (1 + np.cos(np.pi * (np.abs(idx) / n_p - IMAGES + 0.5)))
+    return lam
+
+
+def _greens(track: Track, v: float, xi: np.ndarray, layers: int, idx: np.ndarray,
+            dOmega: float) -> np.ndarray:
+    """``G_layer(xi, idx dOmega)`` for integer ``idx`` of either sign (negative frequencies
+    by conjugation), ``(layers, idx.size, xi.size)``, ``CHUNK`` frequencies at a time."""
+    out = np.empty((layers, idx.size, xi.size), dtype=complex)
+    for c0 in range(0, idx.size, CHUNK):
+        part = idx[c0:c0 + CHUNK]
+        G = track.poles(np.abs(part) * dOmega, v).greens(xi, slice(0, layers))
+        out[:, c0:c0 + CHUNK] = np.where((part < 0)[:, None], np.conj(G), G)
+    return out
+
+
+def _folded(track: Track, v: float, xi: np.ndarray, layers: int, n_p: int,
+            dt: float) -> np.ndarray:
+    """``sum_p G(Omega_q + p Omega_s) sinc^2(...)`` on the band ``q = 0 .. n_p / 2``,
+    ``(layers, n_p / 2 + 1, xi.size)``: the band itself on every grid frequency, the images'
+    sum on every ``IMAGE_STRIDE``-th and interpolated linearly between (there the hat weighs
+    them by at most 0.41 and the receptance is a small fraction of its peak)."""
+    dOmega = 2 * np.pi / (n_p * dt)
+    q = np.arange(n_p // 2 + 1)
+    out = _greens(track, v, xi, layers, q, dOmega) * _weights(q, n_p, 0)[None, :, None]
+    qc = np.unique(np.append(q[::IMAGE_STRIDE], q[-1]))
+    images = np.zeros((layers, qc.size, xi.size), dtype=complex)
+    for p in range(-IMAGES, IMAGES + 1):
+        if p:
+            idx = qc + p * n_p
+            images += _greens(track, v, xi, layers, idx, dOmega) \
+                * _weights(idx, n_p, p)[None, :, None]
+    i0 = np.minimum(np.searchsorted(qc, q, side="right") - 1, qc.size - 2)
+    frac = ((q - qc[i0]) / (qc[i0 + 1] - qc[i0]))[None, :, None]
+    out += (1 - frac) * images[:, i0] + frac * images[:, i0 + 1]
     return out
 
 
 def _longer_period(tail: np.ndarray, n_p: int, tol: float, max_period: int) -> int:
-    """The next FFT period when the response never fell below ``tol``: its decay between
-    the period's first and second quarter, extrapolated (at least twice the period, at most
-    ``max_period``)."""
+    """The next FFT period: the decay of the tail between the period's first and second
+    quarter, extrapolated to ``tol`` (at least twice the period, at most ``max_period``)."""
     k1, k2 = n_p // 4, n_p // 2
     rate = np.log(max(tail[k1], 1e-300) / max(tail[k2], 1e-300)) / (k2 - k1)
     need = k2 + np.log(max(tail[k2], 1e-300) / tol) / rate if rate > 0 else 4 * n_p

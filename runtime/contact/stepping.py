@@ -34,8 +34,9 @@ class Histories:
 
 
 def block_size(L: int) -> int:
-    """``B ~ sqrt(L)`` balances the direct part against the FFTs, 16 to 512."""
-    return int(np.clip(2 ** np.round(np.log2(np.sqrt(max(L, 1)))), 16, 512))
+    """``B ~ 2 sqrt(L)`` balances the direct part (``m^2 B`` real products a step) against
+    the FFTs' complex products (``m^2 F / B`` a step), 16 to 1024."""
+    return int(np.clip(2 ** np.round(np.log2(2 * np.sqrt(max(L, 1)))), 16, 1024))
 
 
 def stepping_bytes(n_steps: int, m: int, L: int, n_dofs: int) -> float:
@@ -62,39 +63,44 @@ def step_passage(imp: ContactImpulses, vehicle: Newmark, excitation: np.ndarray,
                     "Shorten the passage, use a longer time step or fewer vehicles.")
     h = np.zeros((F, imp.h.shape[2]))
     h[:L] = imp.h[0]
-    Hf = np.fft.rfft(h, axis=0)[:, imp.pairs]                     # (F/2+1, m, m)
+    # (F/2+1, m, m), contiguous: the batched product below is 5x slower on a strided copy
+    Hf = np.ascontiguousarray(np.fft.rfft(h, axis=0)[:, imp.pairs])
     near = np.zeros((B, m, m))
     near[:min(B, L)] = imp.matrix(slice(0, min(B, L)))
     h0 = near[0].copy()
-    # the block's own forces act through h[1:B]: as one (m, (B-1) m) matrix on the reversed
-    # forces of the block, newest first
-    near_flat = near[1:].transpose(1, 0, 2).reshape(m, (B - 1) * m)
+    # the block's own forces act through h[1:B]; laid out as one (m, (B-1) m) matrix whose
+    # last s column blocks are h[s], ..., h[1]: local step s multiplies them by the block's
+    # first s forces in their stored order (a view, no copy)
+    toeplitz = near[:0:-1].transpose(1, 0, 2).reshape(m, (B - 1) * m)
     S = vehicle.S + h0
+    S_wheel = vehicle.S
     future = np.zeros((n_t + F, m))
     force = np.zeros((n_t, m))
     wheel = np.zeros((n_t, m))
     rail = np.zeros((n_t, m))
     comp = np.zeros((n_t, m))
     dofs = np.zeros((n_t, n_dofs))
-    recent = np.zeros((B, m))            # recent[k - 1] = N[n - k] within the block
+    flat = force.reshape(-1)
     N = np.zeros(m)
     for b0 in range(1, n_t, B):          # step 0 is the static state
         b1 = min(b0 + B, n_t)
-        recent[:] = 0.0
         for n in range(b0, b1):
+            s = n - b0
             w_star = vehicle.predict()
-            u_star = future[n] + near_flat @ recent[:-1].reshape(-1)
+            u_star = future[n] + (toeplitz[:, (B - 1 - s) * m:] @ flat[b0 * m:n * m] if s
+                                  else 0.0)
             c = w_star - u_star - excitation[n]
             N = solve_forces(c, S, P0, C_H, d0, N)
             vehicle.advance(N)
-            recent[1:] = recent[:-1]
-            recent[0] = N
             force[n] = N
-            wheel[n] = w_star - vehicle.S @ N
-            rail[n] = u_star + h0 @ N
-            comp[n] = c - S @ N
+            wheel[n] = w_star          # the parts with N added after the loop
+            rail[n] = u_star
+            comp[n] = c
             dofs[n] = vehicle.x
         X = np.fft.rfft(force[b0:b1], n=F, axis=0)                # (F/2+1, m)
         y = np.fft.irfft((Hf @ X[:, :, None])[..., 0], n=F, axis=0)
         future[b1:b0 + F] += y[b1 - b0:]
+    wheel -= force @ S_wheel.T
+    rail += force @ h0.T
+    comp -= force @ S.T
     return Histories(force, wheel, rail, d0 + comp, dofs)

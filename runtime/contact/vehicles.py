@@ -103,6 +103,7 @@ class Newmark:
                              "(a DOF with no mass, damping or stiffness)") from None
         w = self.mats.wheel_dofs
         self.S = self.K_inv[np.ix_(w, w)]
+        self.K_inv_w = np.ascontiguousarray(self.K_inv[:, w])
         n = M.shape[0]
         self.x, self.xd, self.xdd = np.zeros(n), np.zeros(n), np.zeros(n)
 
@@ -117,7 +118,7 @@ class Newmark:
     def advance(self, N: np.ndarray) -> None:
         """Complete the step with the contact forces ``N[n+1]``."""
         dt = self.dt
-        x = self.x_star - self.K_inv[:, self.mats.wheel_dofs] @ N
+        x = self.x_star - self.K_inv_w @ N
         xd = 2 / dt * (x - self.x) - self.xd
         self.xdd = 4 / dt**2 * (x - self.x) - 4 / dt * self.xd - self.xdd
         self.x, self.xd = x, xd
