@@ -13,6 +13,12 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: (fourtrack row, baseline row, factor applied to the baseline, what the factor is)
 PAIRS = [
+    ("bench_contact.WheelFlatExample.time_run_hertz_wheel_flat",
+     "bench_contact.WheelFlatExample.time_run_linear_wheel_flat", 1.0,
+     "the linear run over the Hertz run (target: at least 1/3)"),
+    ("bench_contact.FiniteElementBaseline.time_hertz_rail_quarter_car_flat_30_m_s",
+     "bench_contact.FiniteElementBaseline.time_baseline_fe_rail_quarter_car_flat_30_m_s", 1.0,
+     "a finite-element rail in time, the same case and accuracy"),
     ("bench_sleepers.Rest.time_fourtrack_rest_receptance_4096_two_positions",
      "bench_sleepers.RestFiniteElement.track_baseline_finite_element_240_bays_scaled_to_4096",
      1.0, "finite elements timed on 8 frequencies, scaled to 4096"),

@@ -16,7 +16,10 @@ sweep                          a sweep file in, one Dataset over its dimensions 
 receptance_dataset             moving-contact receptance as a Dataset (results)
 spectrum, stationary_response  profile PSDs by name; PSD/RMS of the response (runtime)
 WheelFlat, PolygonalWheel      wheel out-of-roundness (runtime.wheel_irregularity)
-hertz_stiffness                linearised Hertz contact stiffness (runtime.contact)
+hertz_stiffness                linearised Hertz contact stiffness (runtime.vehicle.contact)
+hertz_passage, hertz_coefficient
+                               a passage with Hertz's law and loss of contact, in time from
+                               the static state; C_H from the radii (runtime.contact)
 contact_force_gradient         a passage's contact forces and their exact derivatives with
                                respect to the track's parameters (runtime.derivatives)
 
@@ -49,6 +52,8 @@ _API = {
     "WheelFlat": "fourtrack.runtime.excitation.wheel",
     "PolygonalWheel": "fourtrack.runtime.excitation.wheel",
     "hertz_stiffness": "fourtrack.runtime.vehicle.contact",
+    "hertz_passage": "fourtrack.runtime.contact.passage",
+    "hertz_coefficient": "fourtrack.runtime.contact.hertz",
     "receptance_dataset": "fourtrack.study.results",
     "contact_force_gradient": "fourtrack.runtime.passage.sensitivities",
 }
