@@ -75,8 +75,9 @@ class FiniteElementBaseline:
 
     def setup(self):
         sys.path.insert(0, str(ROOT / "tests"))
-        import fourtrack
         from fe_contact import MovingWheelOnRail
+
+        import fourtrack
 
         self.track = fourtrack.Track.from_catalog("rail_timoshenko", "rail_timoshenko_paper",
                                                   overrides={"c_support": 5e4})

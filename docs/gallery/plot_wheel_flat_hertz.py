@@ -13,7 +13,6 @@ after the landing is what the linear model cannot give.
 import warnings
 
 import matplotlib.pyplot as plt
-import numpy as np
 
 import fourtrack
 
