@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import jsonschema
 import numpy as np
 import pytest
 from fe_contact import MovingWheelOnRail
@@ -30,7 +31,7 @@ from fourtrack.runtime.contact.hertz import (
     static_compression,
 )
 from fourtrack.runtime.contact.impulse import contact_impulses
-from fourtrack.runtime.contact.passage import ContactPassageError, hertz_passage
+from fourtrack.runtime.contact.passage import hertz_passage
 from fourtrack.runtime.excitation.irregularity import CosineDip
 from fourtrack.runtime.excitation.wheel import WheelFlat
 from fourtrack.runtime.passage.simulation import loss_intervals, simulate
@@ -176,19 +177,23 @@ def fe_rail():
     return MovingWheelOnRail(dict(RAIL.params), length=30.0, h=0.025)
 
 
-@pytest.mark.parametrize("v", [10.0, 20.0, 30.0, 40.0])
-def test_flat_against_a_finite_element_rail(fe_rail, v):
-    """50 mm rounded flat on the quarter car: peak force and time without contact."""
+@pytest.mark.parametrize("v, shape", [(10.0, "rounded"), (20.0, "rounded"), (30.0, "rounded"),
+                                      (40.0, "rounded"), (30.0, "new")])
+def test_flat_against_a_finite_element_rail(fe_rail, v, shape):
+    """50 mm flat on the quarter car: peak force and time without contact."""
     mod, p = QUARTER.module, QUARTER.params
     vehicle = (mod.mass_matrix(p), mod.damping_matrix(p), mod.stiffness_matrix(p), 2)
     P0 = Train((QUARTER,)).static_wheel_loads()[0]
-    flat = WheelFlat(length=0.05, radius=0.46, start=0.2)
+    flat = WheelFlat(length=0.05, radius=0.46, start=0.2, shape=shape)
     t_end, dt = 0.25 / v + 0.01, 1e-5
     t_fe, P_fe = fe_rail.passage(vehicle, P0, C_H, v, flat.profile, t_end, dt)
     res = hertz_passage(RAIL, Train((QUARTER,)), v, C_H, t_end=t_end,
                         wheel_irregularities={0: flat}, time_step=dt, tol=1e-5)
     P = res.total_contact_force[:, 0]
-    assert P.max() == pytest.approx(P_fe.max(), rel=1.5e-2)
+    # the new flat's slope jumps at its edges: its landing is harsher and the FE rail's peak
+    # converges slowly with its mesh (307.4, 310.3, 312.8 kN at h = 25, 12.5, 6.25 mm,
+    # seen once; the package: 313.3 kN, the same to 1e-4 at dt / 4)
+    assert P.max() == pytest.approx(P_fe.max(), rel=1.5e-2 if shape == "rounded" else 2.5e-2)
     loss_fe = loss_intervals(t_fe, P_fe[:, None] - 1e-9 * P0)[0]
     lost = sum(b - a for a, b in loss_fe)
     assert res.contact_loss()[1][0] == pytest.approx(lost, rel=0.05, abs=2 * dt)
@@ -259,6 +264,8 @@ def test_run_json_contract(tmp_path, capsys):
     assert code == 0, err
     assert "lose contact" not in err                  # the linear model's warning is gone
     d = json.loads(out)
+    jsonschema.validate(d, json.loads((ROOT / "fourtrack" / "schemas" / "run.schema.json")
+                                      .read_text()))
     assert d["contact_model"].startswith("hertz")
     t = np.array(d["time_s"])
     assert t[0] == 0.0
@@ -290,8 +297,40 @@ def test_bad_contact_tables_are_refused(tmp_path, capsys, contact, extra, fragme
         assert f in err, (f, err)
 
 
-def test_a_passage_must_start_at_rest():
-    flat = WheelFlat(length=0.05, radius=0.46, start=-0.01)     # in contact at t = 0
-    with pytest.raises(ContactPassageError, match="starts from rest"):
-        hertz_passage(RAIL, Train((QUARTER,)), 20.0, C_H, t_end=0.02,
-                      wheel_irregularities={0: flat})
+def test_a_polygon_from_rest_settles_on_the_linear_periodic_steady_state():
+    """A 1 um, 20th-order polygon (never zero) starts from rest on the tread point in
+    contact; once the start transient has gone, the response is the linear model's periodic
+    steady state (harmonic by harmonic, eq. 42) with the linearised Hertz spring."""
+    from fourtrack.runtime.excitation.wheel import PolygonalWheel
+    from fourtrack.runtime.passage.periodic import periodic_response
+
+    train = linearised_bogie()
+    poly = PolygonalWheel(order=20, amplitude=1e-6, radius=0.46)
+    turn = poly.circumference / 30.0
+    res = hertz_passage(RAIL, train, 30.0, C_H, t_end=7 * turn,
+                        wheel_irregularities={0: poly}, time_step=2e-5, tol=1e-5)
+    steady = periodic_response(RAIL, train, 30.0, {0: poly}, res.time).contact_force
+    errors = []
+    for k in (1, 6):
+        turn_k = (res.time >= k * turn) & (res.time < (k + 1) * turn)
+        errors.append(np.abs(res.contact_force[turn_k] - steady[turn_k]).max()
+                      / np.abs(steady[turn_k]).max())
+    assert errors[0] > 3e-3             # the start transient, still there in the 2nd turn
+    assert errors[1] < 1e-3
+
+
+def test_new_flat_chord_profile_and_harmonics():
+    """The chord of a new flat: depth R (1 - cos(l / 2R)) (about l^2 / 8R), its mean against
+    the trapezoidal rule on the profile, and its harmonics rebuild the profile to ``tol``."""
+    flat = WheelFlat(length=0.04, radius=0.46, start=1.0, shape="new")
+    assert flat.amplitude == pytest.approx(0.04**2 / (8 * 0.46), rel=(0.04 / 0.46) ** 2)
+    assert flat.profile(np.array([1.02]))[0] == pytest.approx(flat.amplitude, rel=1e-12)
+    s = np.linspace(0.0, flat.circumference, 400001)
+    assert flat.mean == pytest.approx(np.trapezoid(flat.profile(s), s) / flat.circumference,
+                                      rel=1e-7)
+    m, c = flat.harmonics(1e-3)
+    x = np.linspace(0.98, 1.06, 401)
+    rebuilt = flat.mean + np.real(np.exp(2j * np.pi * np.outer(x, m) / flat.circumference) @ c)
+    assert np.abs(rebuilt - flat.profile(x)).max() < 1e-3 * flat.amplitude
+    with pytest.raises(ValueError, match="sagitta"):
+        WheelFlat(length=0.04, radius=0.46, depth=1e-4, shape="new")

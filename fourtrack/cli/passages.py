@@ -78,6 +78,15 @@ def run(args: argparse.Namespace) -> int:
             print(f"{v:12g}  {i + 1:5d}  {float(d.wheel_position[i]):8.3f}  "
                   f"{float(d.static_load[i]) / 1e3:11.2f}  {peak[i] / 1e3:13.3f}  "
                   f"{float(d.contact_residual):12.2e}")
+    if "contact_model" in ds.attrs and ds.attrs["contact_model"].startswith("hertz"):
+        print("Hertz contact, loss of contact allowed: smallest and largest total force, time "
+              "without contact")
+        for v in sc.speeds:
+            d = ds.sel(speed=v)
+            for i in range(d.sizes["wheel"]):
+                print(f"{v:12g}  {i + 1:5d}  {float(d.min_total_contact_force[i]) / 1e3:9.3f} kN"
+                      f"  {float(d.max_total_contact_force[i]) / 1e3:9.3f} kN"
+                      f"  {1e3 * float(d.contact_loss_duration[i]):8.3f} ms")
     if args.out:
         print(f"results in {args.out}/")
     return 0

@@ -45,7 +45,8 @@ README's "Conventions".  Every key is listed below; unknown keys are errors::
 
     [[wheel_irregularities]]          # optional, one per wheel; moves with the wheel
     wheel = 1                         # wheel number, train order
-    type = "flat"                     # length, radius (m); depth (m, default l^2/16R); start
+    type = "flat"                     # length, radius (m); depth (m, default l^2/16R); start;
+                                      # shape = "rounded" (default) or "new" (the chord)
     # type = "polygon": order, amplitude (m), radius (m), phase (rad)
 
     [output]                          # everything optional

@@ -71,7 +71,8 @@ _HERTZ = {"wheel_radius", "rail_radius", "E", "nu"}
 _SPECTRUM = {"name", "file", "wavelength_range"}
 
 
-_WHEEL_IRREGULARITY = {"flat": {"wheel", "type", "length", "radius", "depth", "start"},
+_WHEEL_IRREGULARITY = {"flat": {"wheel", "type", "length", "radius", "depth", "start",
+                                 "shape"},
                        "polygon": {"wheel", "type", "order", "amplitude", "radius", "phase"}}
 
 
@@ -261,7 +262,8 @@ def read_wheel_irregularities(r: Reader, data: Mapping, train: Train) -> dict:
                     length=r.number(it, w, "length", positive=True),
                     radius=r.number(it, w, "radius", positive=True),
                     depth=None if depth is None else r.number(it, w, "depth", positive=True),
-                    start=r.number(it, w, "start", default=0.0))
+                    start=r.number(it, w, "start", default=0.0),
+                    shape=it.get("shape", "rounded"))
             else:
                 order = it.get("order")
                 if not isinstance(order, int) or isinstance(order, bool):

@@ -4,8 +4,10 @@ Before the first step everything rests in its static equilibrium under gravity: 
 on the rail with its static load ``P0`` (compression ``delta_0``), the rail under the moving
 dead load.  The wheels then meet the rail irregularity ``dw(v t - l_i)`` as they reach it and
 their own irregularities ``dr(v t)`` (a flat, a polygon; the tread position ``start`` is in
-contact at ``t = 0``), applied as given at the contact point (the point-contact model).  The
-compression is ``delta = delta_0 + w_wheel - w_rail - dw - dr``; the force
+contact at ``t = 0``), applied as given at the contact point (the point-contact model),
+relative to where they stand at the first step (a polygon, never zero, starts from rest on
+the tread point in contact: a start transient, which the wheel's damping takes away over
+the first turns).  The compression is ``delta = delta_0 + w_wheel - w_rail - dw - dr``; the force
 ``P = C_H [delta]_+^(3/2)``.
 
 What is computed how (:mod:`~fourtrack.runtime.contact.vehicles`,
@@ -182,12 +184,9 @@ def hertz_passage(track: Track, train: Train, v: float, coefficient, t_end: floa
         if not 0 <= i < m:
             raise ContactPassageError(f"wheel index {i!r}: the train has wheels 0 .. {m - 1}")
         r[:, i] += irr.profile(v * t)
-    if np.any(np.abs(r[0]) > 1e-12):
-        i = int(np.argmax(np.abs(r[0])))
-        raise ContactPassageError(
-            f"at the start, t = {t_start:g} s, wheel {i + 1} already meets an irregularity "
-            f"({r[0, i]:.3g} m): a passage starts from rest, before any wheel reaches it; "
-            "start earlier (t_start), or move the irregularity or the flat's start")
+    # the static state sits on the profiles as they are at the first step: a polygon (never
+    # zero) or a start inside a dip begins from rest there, with a start transient
+    r -= r[0]
     static0 = static_poles(track, v)
     P0, rail_static = _dead_load_under_wheels(track, train, v, g, static0)
     if np.any(P0 <= 0):
