@@ -334,3 +334,14 @@ def test_new_flat_chord_profile_and_harmonics():
     assert np.abs(rebuilt - flat.profile(x)).max() < 1e-3 * flat.amplitude
     with pytest.raises(ValueError, match="sagitta"):
         WheelFlat(length=0.04, radius=0.46, depth=1e-4, shape="new")
+
+
+def test_default_time_step_resolves_the_shortest_feature():
+    from fourtrack.runtime.contact.passage import DEFAULT_TIME_STEP, default_time_step
+    from fourtrack.runtime.excitation.irregularity import SampledProfile
+
+    assert default_time_step(30.0, CosineDip(0.0, 2.0, 1e-3)) == DEFAULT_TIME_STEP
+    flat = WheelFlat(length=0.04, radius=0.46)
+    assert default_time_step(60.0, None, {0: flat}) == pytest.approx(0.04 / 60.0 / 40)
+    sampled = SampledProfile(x0=0.0, dx=0.005, values=np.zeros(10))
+    assert default_time_step(30.0, sampled) == pytest.approx(4 * 0.005 / 30.0 / 40)

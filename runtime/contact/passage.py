@@ -113,12 +113,13 @@ class ContactPassage:
 
 def default_time_step(v: float, irregularity=None, wheel_irregularities=None) -> float:
     """``DEFAULT_TIME_STEP``, or shorter so that the shortest feature of the excitation (a
-    dip's or flat's length, a polygon's wavelength) takes ``STEPS_PER_FEATURE`` steps."""
+    dip's or flat's length, a polygon's wavelength, four samples of a sampled profile) takes
+    ``STEPS_PER_FEATURE`` steps."""
     lengths = []
     if irregularity is not None and hasattr(irregularity, "length"):
         lengths.append(irregularity.length)
-    if irregularity is not None and hasattr(irregularity, "x"):
-        lengths.append(4 * float(np.min(np.diff(irregularity.x))))
+    if irregularity is not None and hasattr(irregularity, "dx"):
+        lengths.append(4 * irregularity.dx)           # a sampled profile: four samples
     for irr in (wheel_irregularities or {}).values():
         lengths.append(irr.length if hasattr(irr, "length")
                        else irr.circumference / irr.order)
