@@ -96,13 +96,14 @@ def test_impulse_responses_sum_to_the_static_receptance():
 def test_small_dip_equals_the_linearised_linear_model_and_the_difference_is_quadratic():
     train = linearised_bogie()
     dip = CosineDip(start=1.0, length=0.5, depth=1e-5)
-    lin = simulate(RAIL, train, 30.0, dip, tol=1e-5, f_max=40000.0)
+    lin = simulate(RAIL, train, 30.0, dip, tol=1e-5, f_max=40000.0, points=[1.0])
     n = np.arange(0, int(0.15 / lin.grid.dt))       # the window's samples to 0.15 s
     diffs = []
     for depth in (1e-5, 5e-6):
         res = hertz_passage(RAIL, train, 30.0, C_H, t_end=lin.time[n[-1]],
                             irregularity=CosineDip(start=1.0, length=0.5, depth=depth),
-                            t_start=lin.time[0], time_step=lin.grid.dt / 2, tol=1e-6)
+                            t_start=lin.time[0], time_step=lin.grid.dt / 2, tol=1e-6,
+                            points=[1.0])
         np.testing.assert_allclose(res.time[::2], lin.time[n], rtol=0, atol=1e-12)
         F_lin = lin.contact_force[n] * depth / 1e-5
         diffs.append(np.abs(res.contact_force[::2] - F_lin).max() / np.abs(F_lin).max())
@@ -110,6 +111,13 @@ def test_small_dip_equals_the_linearised_linear_model_and_the_difference_is_quad
         # the track's other outputs follow the forces
         W_lin = lin.layer_displacement[n] * depth / 1e-5
         assert np.abs(res.layer_displacement[::2] - W_lin).max() < 1e-4 * np.abs(W_lin).max()
+        # and the rail at a fixed point under the dip (the linear model's field sums on the
+        # forces' spectrum, against the linear model's own)
+        P_lin = lin.point_displacement[n] * depth / 1e-5
+        known = ~np.isnan(P_lin[:, 0])
+        assert known.sum() > 1000
+        assert (np.abs(res.point_displacement[::2][known] - P_lin[known]).max()
+                < 1e-4 * np.abs(P_lin[known]).max())
     assert diffs[0] < 1e-4
     # relative to the force variation (itself linear in the depth) the difference halves
     # with the depth: in newtons it falls like the depth squared

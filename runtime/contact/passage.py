@@ -22,7 +22,7 @@ convolutions of the force histories.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -33,7 +33,7 @@ from fourtrack.runtime.contact.points import fixed_point_history
 from fourtrack.runtime.contact.stepping import step_passage
 from fourtrack.runtime.contact.vehicles import Newmark, train_matrices
 from fourtrack.runtime.passage.dead_load import _dead_load_under_wheels, dead_load, static_poles
-from fourtrack.runtime.passage.simulation import loss_intervals
+from fourtrack.runtime.passage.simulation import Simulation, loss_intervals
 from fourtrack.runtime.track.track import Track
 from fourtrack.runtime.vehicle.train import Train
 
@@ -42,46 +42,26 @@ STEPS_PER_FEATURE = 40       # time steps over the shortest feature of the excit
 
 
 class ContactPassageError(ValueError):
-    """A nonlinear passage is not posed (e.g. the wheels are not at rest at the start)."""
+    """A nonlinear passage is not posed (a speed, coefficient, time step or window out of
+    range)."""
 
 
-@dataclass(frozen=True)
-class ContactPassage:
-    """Time histories of a nonlinear passage; ``(n_t, m)`` arrays, wheels front to back.
+@dataclass(frozen=True, kw_only=True)
+class ContactPassage(Simulation):
+    """Time histories of a nonlinear passage: a :class:`~fourtrack.runtime.passage.
+    simulation.Simulation` (``(n_t, m)`` arrays, wheels front to back) with the Hertz
+    compression (m, negative: no contact), each wheel's ``coefficient`` (N/m^1.5), the time
+    step and the track's memory (s).
 
     ``contact_force`` is the dynamic part (``static_load + contact_force`` is the total force,
-    never below zero); ``compression`` the Hertz compression (m, negative: no contact);
-    ``layer_displacement (n_t, n_layers, m)``; ``vehicle_dofs`` per vehicle ``(n_t, n_dofs)``
-    in module DOF order (a contact-spring vehicle's contact nodes: the rail surface under the
-    wheel, ``w_rail + dw + dr``)."""
+    never below zero); ``wheel_displacement`` the wheel's own heave; ``vehicle_dofs`` per
+    vehicle in module DOF order (a contact-spring vehicle's contact nodes: the rail surface
+    under the wheel, ``w_rail + dw + dr``).  No snapshots along the track (empty)."""
 
-    time: np.ndarray
-    positions: np.ndarray
-    contact_force: np.ndarray
-    wheel_displacement: np.ndarray
-    rail_displacement: np.ndarray
-    layer_displacement: np.ndarray
     compression: np.ndarray
-    irregularity: np.ndarray
-    static_load: np.ndarray
-    rail_dead_load: np.ndarray
-    vehicle_dofs: list
     coefficient: np.ndarray
     time_step: float
     track_memory: float
-    points: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    point_displacement: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
-    point_dead_load: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
-    # no snapshots along the track (yet): empty, in the shapes of the linear model's
-    snapshot_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    snapshot_x: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    snapshots: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0)))
-    snapshot_dead_load: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0)))
-    grid = None
-
-    @property
-    def total_contact_force(self) -> np.ndarray:
-        return self.static_load[None, :] + self.contact_force
 
     def contact_losses(self) -> list[list[tuple[float, float]]]:
         """Per wheel, every interval ``(t_start, t_end)`` (s) without contact, its ends
