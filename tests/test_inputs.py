@@ -154,3 +154,56 @@ def test_soil_files_are_refused_with_the_file_and_the_value_named(tmp_path, old,
     path.write_text(text.replace(old, new))
     with pytest.raises(SoilError, match=f"my_soil.toml: .*{words}"):
         load_soil(path)
+
+
+SWEEP = """[base.track]
+model = "slab_track"
+parameters = "slab_track_paper"
+[[base.vehicles]]
+model = "quarter_car_3dof"
+parameters = "quarter_car_3dof_paper"
+[base.motion]
+speed = 80.0
+[base.irregularity]
+type = "cosine_dip"
+start = -1.0
+length = 2.0
+depth = 1.0e-3
+[output]
+metrics = ["peak_contact_force"]
+"""
+
+
+def test_a_sweep_axis_of_lists_runs_and_labels_its_coordinate(tmp_path):
+    from fourtrack.sweeps.file import load_sweep
+
+    path = tmp_path / "s.toml"
+    path.write_text(SWEEP + '[[axes]]\nkey = "output.time_range"\n'
+                    "values = [[-0.05, 0.2], [-0.05, 0.3]]\n")
+    assert load_sweep(path).shape == (2,)         # was: TypeError: unhashable type: 'list'
+    out = run_cli("sweep", str(path), "--format", "json")
+    assert out.returncode == 0, out.stderr
+    assert '"values": [[-0.05, 0.2], [-0.05, 0.3]]' in out.stdout
+
+
+@pytest.mark.parametrize("axes, words", [
+    ('[[axes]]\nkey = "motion.speeds"\nvalues = [[40.0, 80.0], [60.0, 100.0]]\n',
+     ["motion.speeds", "cannot be an axis", "motion.speed"]),
+    ('[[axes]]\nkey = "motion.speed"\nvalues = [' + ", ".join(str(10.0 + i) for i in
+                                                            range(10001)) + "]\n",
+     ["10001 values", "at most 10000"]),
+    ("".join(f'[[axes]]\nkey = "track.overrides.{k}"\nvalues = ['
+             + ", ".join(str(1e7 * (1 + i)) for i in range(101)) + "]\n"
+             for k in ("k_pad", "k_subgrade", "c_pad")),
+     ["1.03e+06 points", "at most 1e+06"]),
+    ('[random]\nsamples = 200000000\n[[random.parameters]]\nkey = "motion.speed"\n'
+     'distribution = "uniform"\nbounds = [40.0, 80.0]\n', ["samples = 200000000", "2 to 1e+06"]),
+])
+def test_sweep_sizes_are_bounded_before_any_value_is_checked(tmp_path, axes, words):
+    path = tmp_path / "s.toml"
+    path.write_text(SWEEP + axes)
+    out = run_cli("sweep", str(path), "--format", "json")
+    assert out.returncode == 2, out.stderr
+    assert "Traceback" not in out.stderr
+    for w in words:
+        assert w in out.stderr, (w, out.stderr)

@@ -209,6 +209,10 @@ def sweep_from_dict(data: Mapping, source: str = "<dict>", base_dir: Path | None
     if repeated:
         raise SweepError(f"{source}: the keys {repeated} are varied twice")
 
+    total = math.prod(len(d.values[0]) for d in dims) * (design.n_points if design else 1)
+    if total > MAX_POINTS:
+        raise SweepError(f"{source}: the axes times the random design make {total:.3g} points; "
+                         f"a sweep takes at most {MAX_POINTS:.0e}")
     if design:
         from fourtrack.runtime import resources
 
@@ -226,7 +230,9 @@ def sweep_from_dict(data: Mapping, source: str = "<dict>", base_dir: Path | None
     checks: list[tuple[str, dict]] = []
     for d in dims:
         for key, vals in zip(d.keys, d.values, strict=True):
-            checks += [(f"axis {key} = {v!r}", {key: v}) for v in dict.fromkeys(vals)]
+            # distinct by their text: values may be lists (unhashable)
+            checks += [(f"axis {key} = {v!r}", {key: v})
+                       for v in {repr(v): v for v in vals}.values()]
     if design:
         for i, p in enumerate(design.parameters):
             for v in (values[:, i].min(), values[:, i].max()):
@@ -268,9 +274,16 @@ def _base(data: Mapping, source: str, base_dir: Path) -> tuple[dict, Path]:
     return copy.deepcopy(dict(b)), base_dir
 
 
+MAX_AXIS_VALUES = 10_000      # values of one axis (each is validated on the base scenario)
+MAX_POINTS = 1_000_000        # points of a sweep, grid or random design
+
+
 def _values(raw: object, where: str) -> tuple:
     if not isinstance(raw, list) or not raw:
         raise SweepError(f"{where}: values = {raw!r} must be a non-empty list")
+    if len(raw) > MAX_AXIS_VALUES:
+        raise SweepError(f"{where}: {len(raw)} values; an axis takes at most "
+                         f"{MAX_AXIS_VALUES} (a [random] design samples a large space)")
     kinds = {type(v) for v in raw}
     if not (kinds <= {int, float} or len(kinds) == 1):
         raise SweepError(f"{where}: values = {raw!r} mix types; give numbers, or strings, "
@@ -296,6 +309,10 @@ def _dimensions(data: Mapping, source: str) -> tuple[Dimension, ...]:
             raise SweepError(f"{where}: give key and values (and optionally zip); "
                              f"unknown: {unknown}")
         parse_key(a["key"], where)
+        if a["key"] == "motion.speeds":
+            raise SweepError(f"{where}: key = \"motion.speeds\" cannot be an axis (each "
+                             "point's results have one speed dimension): vary motion.speed, "
+                             "or give motion.speeds in [base] for every point")
         vals = _values(a["values"], f"{where} {a['key']}")
         group = a.get("zip", a["key"])
         if not isinstance(group, str) or not group:
@@ -313,6 +330,11 @@ def _dimensions(data: Mapping, source: str) -> tuple[Dimension, ...]:
                              "equal lengths")
         name = dimension_name(g)
         dims.append(Dimension(name, tuple(k for k, _ in members), tuple(v for _, v in members)))
+    n_points = int(np.prod([len(d.values[0]) for d in dims], dtype=float)) if dims else 1
+    if n_points > MAX_POINTS:
+        raise SweepError(f"{source}: the axes span {n_points:.3g} points; a sweep takes at most "
+                         f"{MAX_POINTS:.0e}: use fewer values, zip axes that vary together, or "
+                         "a [random] design")
     names = [d.name for d in dims]
     if len(set(names)) != len(names) or "sample" in names:
         raise SweepError(f"{source}: the dimensions {names} must have distinct names (not "
@@ -326,8 +348,10 @@ def _design(data: Mapping, source: str) -> RandomDesign | None:
     r = _table(data, "random", _RANDOM, source)
     where = f"{source}: [random]"
     samples = r.get("samples")
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 2:
-        raise SweepError(f"{where} samples = {samples!r} must be an integer >= 2")
+    if isinstance(samples, bool) or not isinstance(samples, int) or not (
+            2 <= samples <= MAX_POINTS):
+        raise SweepError(f"{where} samples = {samples!r} must be an integer, 2 to "
+                         f"{MAX_POINTS:.0e}")
     method = r.get("method", "lhs")
     if method not in METHODS:
         raise SweepError(f"{where} method = {method!r} is not allowed; allowed: "

@@ -146,7 +146,9 @@ def assemble(sweep: Sweep, parts: xr.Dataset) -> xr.Dataset:
     for d in sweep.dimensions:
         for key, values in zip(d.keys, d.values, strict=True):
             cname = d.name if len(d.keys) == 1 else dimension_name(key)
-            coords[cname] = (d.name, list(values), {"key": key})
+            # list values (a time range, points) label their coordinate as their JSON text
+            coords[cname] = (d.name, [json.dumps(v) if isinstance(v, list) else v
+                                      for v in values], {"key": key})
     for dims_, shape_ in sweep.metric_shapes.values():
         for d, n in zip(dims_, shape_, strict=True):
             if d == "wheel":
