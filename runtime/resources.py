@@ -30,6 +30,47 @@ class ResourceError(ValueError):
     """A requested computation would exceed the memory budget (nothing was allocated)."""
 
 
+class LongRunWarning(UserWarning):
+    """The plan estimates a run of more than a few minutes (said before it starts)."""
+
+
+#: Estimated run times above this are said before the run starts (s).
+SAY_LONGER_THAN = 120.0
+
+
+def max_minutes() -> float:
+    """The time limit (minutes) of one run's estimate: ``FOURTRACK_MAX_MINUTES``, default 30."""
+    text = os.environ.get("FOURTRACK_MAX_MINUTES")
+    if text is None:
+        return 30.0
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not value > 0:
+        raise ResourceError(f"FOURTRACK_MAX_MINUTES = {text!r}: expected a positive number of "
+                            "minutes")
+    return value
+
+
+def check_time(what: str, seconds: float, drivers: Mapping[str, str], advice: str) -> None:
+    """Refuse (:class:`ResourceError`) a run whose estimated time is over
+    :func:`max_minutes`; warn (:class:`LongRunWarning`) when it is over
+    ``SAY_LONGER_THAN``.  The estimates are measured rates of this project's 2-core
+    reference machine: a rough guide, not a promise."""
+    import warnings
+
+    detail = "; ".join(f"{k}: {v}" for k, v in drivers.items())
+    limit = max_minutes()
+    if seconds > 60 * limit:
+        raise ResourceError(
+            f"{what} would take about {seconds / 60:.3g} minutes ({detail}), over the limit "
+            f"of {limit:g} minutes (FOURTRACK_MAX_MINUTES). {advice}")
+    if seconds > SAY_LONGER_THAN:
+        warnings.warn(LongRunWarning(f"{what}: about {seconds / 60:.2g} minutes ({detail})"),
+                      stacklevel=2)
+
+
 def budget() -> float:
     """The memory budget (bytes): ``FOURTRACK_MEMORY_GB`` GiB, or half the physical memory."""
     text = os.environ.get("FOURTRACK_MEMORY_GB")

@@ -207,3 +207,44 @@ def test_sweep_sizes_are_bounded_before_any_value_is_checked(tmp_path, axes, wor
     assert "Traceback" not in out.stderr
     for w in words:
         assert w in out.stderr, (w, out.stderr)
+
+
+GROUND = (ROOT / "examples" / "ground_vibration_dip.toml").read_text()
+
+
+@pytest.mark.parametrize("points, words", [
+    ("[[11.0, 1e6]]", ["[11, 1e+06] m is too far", "|y| at most 500 m"]),
+    ("[" + ", ".join(f"[{i}.0, 10.0]" for i in range(101)) + "]", ["101 points", "at most 100"]),
+    ("[[-1500.0, 10.0], [1500.0, 10.0]]", ["span more than 2000 m"]),
+])
+def test_ground_points_are_bounded_when_the_scenario_is_read(tmp_path, points, words):
+    import re
+
+    path = tmp_path / "g.toml"
+    path.write_text(re.sub(r"ground_points = .*", f"ground_points = {points}", GROUND))
+    out = run_cli("ground-vibration", str(path), "--format", "json")
+    assert out.returncode == 2, out.stderr
+    for w in words:
+        assert w in out.stderr, (w, out.stderr)
+
+
+def test_ground_vibration_refuses_what_it_does_not_compute_and_a_long_run(tmp_path):
+    path = tmp_path / "g.toml"
+    path.write_text(GROUND + '\n[spectrum]\nname = "german_high"\n')
+    out = run_cli("ground-vibration", str(path), "--format", "json")
+    assert out.returncode == 2 and "does not compute [spectrum]" in out.stderr, out.stderr
+    # the example's estimate (a passage, 3 points, 4000 samples: about 1 minute) against a
+    # limit of 0.1 minute: refused before any work, the estimate and its drivers named
+    path.write_text(GROUND)
+    env = {**os.environ, "FOURTRACK_MAX_MINUTES": "0.1"}
+    out = subprocess.run([sys.executable, "-m", "fourtrack.cli", "ground-vibration", str(path),
+                          "--format", "json"], capture_output=True, text=True, cwd=ROOT,
+                         timeout=120, env=env)
+    assert out.returncode == 2, out.stderr
+    for w in ("would take about", "ground points: 3", "FOURTRACK_MAX_MINUTES"):
+        assert w in out.stderr, (w, out.stderr)
+    env["FOURTRACK_MAX_MINUTES"] = "soon"
+    out = subprocess.run([sys.executable, "-m", "fourtrack.cli", "ground-vibration", str(path),
+                          "--format", "json"], capture_output=True, text=True, cwd=ROOT,
+                         timeout=120, env=env)
+    assert out.returncode == 2 and "FOURTRACK_MAX_MINUTES = 'soon'" in out.stderr, out.stderr

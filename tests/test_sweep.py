@@ -272,13 +272,16 @@ def test_sweep_on_an_existing_scheduler(tmp_path):
 
 
 def test_a_sweep_over_the_memory_budget_is_refused_before_it_allocates(tmp_path, monkeypatch):
-    """A random design of 10^9 samples is refused by the memory plan before its values are
-    drawn (they alone would need 24 GB), naming what to change."""
+    """A random design of 10^6 samples (the most a sweep takes) is refused by the memory plan
+    before its values are drawn when they do not fit (100 MB with a 0.05 GB budget), naming
+    what to change; 10^9 samples are refused by the size bound before the plan."""
     from fourtrack.runtime.resources import ResourceError
 
-    monkeypatch.setenv("FOURTRACK_MEMORY_GB", "1")
-    text = (BASE + "[random]\nsamples = 1000000000\nmethod = \"random\"\n"
-            "[[random.parameters]]\nkey = \"track.overrides.c_support\"\n"
-            "range = [1.0e4, 1.0e5]\n")
+    monkeypatch.setenv("FOURTRACK_MEMORY_GB", "0.05")
+    design = ("[random]\nsamples = {}\nmethod = \"random\"\n"
+              "[[random.parameters]]\nkey = \"track.overrides.c_support\"\n"
+              "range = [1.0e4, 1.0e5]\n")
     with pytest.raises(ResourceError, match="fewer samples"):
-        load_sweep(write(tmp_path, text))
+        load_sweep(write(tmp_path, BASE + design.format(1000000)))
+    with pytest.raises(SweepError, match="samples = 1000000000"):
+        load_sweep(write(tmp_path, BASE + design.format(1000000000)))

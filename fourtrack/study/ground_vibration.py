@@ -29,6 +29,10 @@ from fourtrack.study.scenario import Scenario
 
 #: Samples per metre the train travels, and the least sampling rate (Hz): levels to 80 Hz.
 SAMPLES_PER_M, MIN_RATE = 10.0, 400.0
+#: Measured on the 2-core reference machine: seconds per ground point and time sample of
+#: the histories (2.4 to 2.8 ms, with or without a passage), and per speed for a passage on
+#: the soil (its grid, table and contact solve, about 30 s).
+SECONDS_PER_POINT_SAMPLE, SECONDS_PER_PASSAGE = 2.6e-3, 30.0
 
 
 @dataclass(frozen=True)
@@ -69,6 +73,14 @@ def _check(scenario: Scenario) -> None:
     for v in scenario.speeds:
         if not v > 0:
             raise tog.GroundError(f"{scenario.source}: speed {v!r} m/s must be > 0")
+    for what, given in (("[spectrum] (a stationary random response)", scenario.spectrum),
+                        ("[output] receptance", scenario.output.receptance_hz),
+                        ("[contact] model = \"hertz\"", scenario.contact),
+                        ("[output] points or snapshots (the rail: use `fourtrack run`)",
+                         scenario.output.points or scenario.output.snapshot_times)):
+        if given:
+            raise tog.GroundError(f"{scenario.source}: ground-vibration does not compute "
+                                  f"{what}; remove it, or use `fourtrack run`")
     if not scenario.passage:
         return
     if scenario.wheel_irregularities:
@@ -81,11 +93,31 @@ def _check(scenario: Scenario) -> None:
             "ground vibration history here; give a cosine dip or a sampled profile")
 
 
+def estimate_time(scenario: Scenario) -> float:
+    """The study's estimated time (s), refused over ``FOURTRACK_MAX_MINUTES`` and said when
+    over two minutes (:func:`~fourtrack.runtime.resources.check_time`)."""
+    from fourtrack.runtime import resources
+
+    n_points = len(scenario.output.ground_points)
+    samples = [window(scenario, v).size for v in scenario.speeds]
+    seconds = (SECONDS_PER_POINT_SAMPLE * n_points * sum(samples)
+               + SECONDS_PER_PASSAGE * len(samples) * scenario.passage)
+    resources.check_time(
+        f"{scenario.source}: the ground vibration", seconds,
+        {"ground points": str(n_points),
+         "time samples": f"{max(samples)} per speed (the window grows with the points' span "
+                         "along the track and four times their distance from it)",
+         "speeds": str(len(samples))},
+        "Use fewer ground points, nearer the track and to each other, or fewer speeds.")
+    return seconds
+
+
 def study(scenario: Scenario) -> list[GroundVibration]:
     """The ground vibration of the scenario at each of its speeds: the static loads', and
     with an irregularity its passage's dynamic forces' added.  Every passage's grid is
     chosen and its memory checked before anything runs."""
     _check(scenario)
+    estimate_time(scenario)
     tg = tog.TrackOnGround(scenario.track, scenario.soil, scenario.contact_width)
     o, train = scenario.output, scenario.train
     loads = train.static_wheel_loads(o.gravity)

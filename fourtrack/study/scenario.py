@@ -241,6 +241,7 @@ def scenario_from_dict(data: Mapping, source: str = "<dict>", base: Path | None 
                                    "alone, or use `fourtrack receptance`)")
 
     output = read_output(r, data, track)
+    _bound_ground_points(r, output.ground_points)
     spectrum, band = read_spectrum(r, data)
     wheels = read_wheel_irregularities(r, data, train)
     if "irregularity" in data or (spectrum is None and not wheels and not output.receptance_hz
@@ -325,3 +326,22 @@ def read_contact(r: Reader, data: Mapping, irregularity, rail: bool, spectrum, s
     if dt is not None and not (1e-7 <= dt <= 1e-3):
         raise r.fail("contact", f"time_step = {dt!r} s must be in [1e-7, 1e-3] s")
     return HertzContact(coefficient=C, time_step=dt, source=source, rail=rail)
+
+
+#: ground points: how many, how far from the track (|y|) and along it (|x|, the span)
+MAX_GROUND_POINTS, MAX_GROUND_Y, MAX_GROUND_X, MAX_GROUND_SPAN = 100, 500.0, 1e4, 2000.0
+
+
+def _bound_ground_points(r: Reader, gp: list) -> None:
+    """Bounds before the work (the passage window grows with the points' span and
+    distance): a few points near the track, not a map of the region."""
+    if len(gp) > MAX_GROUND_POINTS:
+        raise r.fail("output", f"ground_points: {len(gp)} points; at most {MAX_GROUND_POINTS}")
+    for x, y in gp:
+        if abs(y) > MAX_GROUND_Y or abs(x) > MAX_GROUND_X:
+            raise r.fail("output", f"ground_points: [{x:g}, {y:g}] m is too far: |y| at most "
+                                   f"{MAX_GROUND_Y:g} m from the track, |x| at most "
+                                   f"{MAX_GROUND_X:g} m")
+    if gp and max(p[0] for p in gp) - min(p[0] for p in gp) > MAX_GROUND_SPAN:
+        raise r.fail("output", f"ground_points span more than {MAX_GROUND_SPAN:g} m along the "
+                               "track: run the groups of points as separate scenarios")

@@ -310,7 +310,9 @@ def read_irregularity(r: Reader, data: Mapping):
     raw = data.get("irregularity")
     if not isinstance(raw, Mapping):
         raise r.fail("irregularity", "is missing: a table with type = "
-                                     f"{' | '.join(repr(k) for k in _IRREGULARITY)}")
+                                     f"{' | '.join(repr(k) for k in _IRREGULARITY)} (or, "
+                                     "without one: [spectrum], [[wheel_irregularities]], "
+                                     "[output] receptance or ground_points)")
     kind = raw.get("type")
     if kind not in _IRREGULARITY:
         raise r.fail("irregularity", f"type = {kind!r} is not allowed; allowed: "
