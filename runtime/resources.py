@@ -38,19 +38,25 @@ class LongRunWarning(UserWarning):
 SAY_LONGER_THAN = 120.0
 
 
-def max_minutes() -> float:
-    """The time limit (minutes) of one run's estimate: ``FOURTRACK_MAX_MINUTES``, default 30."""
-    text = os.environ.get("FOURTRACK_MAX_MINUTES")
+def _positive_env(name: str, unit: str) -> float | None:
+    """The positive number in the environment variable ``name``, or None when it is unset;
+    anything else is refused naming the variable, its text and the ``unit``."""
+    text = os.environ.get(name)
     if text is None:
-        return 30.0
+        return None
     try:
         value = float(text)
     except ValueError:
         value = float("nan")
     if not value > 0:
-        raise ResourceError(f"FOURTRACK_MAX_MINUTES = {text!r}: expected a positive number of "
-                            "minutes")
+        raise ResourceError(f"{name} = {text!r}: expected a positive number of {unit}")
     return value
+
+
+def max_minutes() -> float:
+    """The time limit (minutes) of one run's estimate: ``FOURTRACK_MAX_MINUTES``, default 30."""
+    value = _positive_env("FOURTRACK_MAX_MINUTES", "minutes")
+    return 30.0 if value is None else value
 
 
 def check_time(what: str, seconds: float, drivers: Mapping[str, str], advice: str) -> None:
@@ -73,15 +79,8 @@ def check_time(what: str, seconds: float, drivers: Mapping[str, str], advice: st
 
 def budget() -> float:
     """The memory budget (bytes): ``FOURTRACK_MEMORY_GB`` GiB, or half the physical memory."""
-    text = os.environ.get("FOURTRACK_MEMORY_GB")
-    if text is not None:
-        try:
-            value = float(text)
-        except ValueError:
-            value = float("nan")
-        if not value > 0:
-            raise ResourceError(f"FOURTRACK_MEMORY_GB = {text!r}: expected a positive number "
-                                "of GiB")
+    value = _positive_env("FOURTRACK_MEMORY_GB", "GiB")
+    if value is not None:
         return value * GIB
     try:
         return 0.5 * os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
