@@ -217,3 +217,31 @@ def moving_load_figure(result: dict, path: Path) -> Path:
         ax.legend(fontsize=8)
     ax_b.set_title(f"moving constant load, {result.get('track_model', '')}")
     return save(fig, path)
+
+
+def sleeper_passing_figure(result: dict, path: Path) -> Path:
+    """The contact forces over one bay (first speed, every wheel) and the spectrum of the
+    leading wheel's force at every speed, its sleeper-passing harmonics ``m v / d`` marked."""
+    fig, (ax_t, ax_f) = plt.subplots(2, 1, figsize=(7.5, 6.5), constrained_layout=True)
+    d = result["sleeper_spacing_m"]
+    t = np.asarray(result["time_s"][0])
+    for i, row in enumerate(result["contact_force_n"][0]):
+        ax_t.plot(t * result["speed_m_s"][0] / d, 1e-3 * np.asarray(row), label=f"wheel {i + 1}")
+    ax_t.set_xlabel("leading wheel's position past a sleeper (bays)")
+    ax_t.set_ylabel("contact force (kN)")
+    ax_t.set_title(f"steady passage over sleepers, v = {result['speed_m_s'][0]:g} m/s, "
+                   f"{result.get('track_model', '')}")
+    amps = [np.abs(np.asarray(re[0]) + 1j * np.asarray(im[0]))
+            for re, im in zip(result["force_harmonic_real_n"], result["force_harmonic_imag_n"],
+                              strict=True)]
+    floor = max(min(float(a.min()) for a in amps) / 3, 1e-9)
+    for v, f, amp in zip(result["speed_m_s"], result["frequency_hz"], amps, strict=True):
+        markers = ax_f.semilogy(f, amp, "o", ms=4, label=f"v = {v:g} m/s (harmonics m v/d)")
+        ax_f.vlines(f, floor, amp, colors=markers[0].get_color(), lw=0.8)
+    ax_f.set_ylim(bottom=floor)
+    ax_f.set_xlabel("frequency (Hz)")
+    ax_f.set_ylabel("leading wheel's force\namplitude (N)")
+    for ax in (ax_t, ax_f):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    return save(fig, path)

@@ -187,3 +187,72 @@ class MovingFiniteRail(FiniteRail):
                 xs.append(x)
                 ws.append(u[2 * self.node(x)])
         return np.array(xs), np.array(ws)
+
+
+class BogieOnFiniteRail(MovingFiniteRail):
+    """A bogie (car body on the secondary, bogie heave and pitch, two wheelsets on the
+    primaries, each on a linear contact spring) rolling at a constant speed along the
+    time-domain rail, written out here from the ``bogie_5dof_hertz`` parameters' meaning:
+    DOFs ``(car, bogie, pitch, wheel 1, wheel 2)``, the front primary at ``bogie + a pitch``,
+    wheel 2 ``2 a`` behind wheel 1.  Newmark's average acceleration for rail and vehicle;
+    the two contact forces solved at every step from both sides' flexibilities."""
+
+    def vehicle_matrices(self, q: dict):
+        a = q["a"]
+        M = np.diag([q["m_c"], q["m_b"], q["I_theta"], q["m_w"], q["m_w"]])
+        K, C = np.zeros((5, 5)), np.zeros((5, 5))
+        for mat, s, p in ((K, "k2", "k1"), (C, "c2", "c1")):
+            # secondary between car and bogie; primaries between the bogie's ends and wheels
+            for u in (np.array([1.0, -1, 0, 0, 0]),
+                      np.array([0, 1.0, a, -1, 0]), np.array([0, 1.0, -a, 0, -1])):
+                mat += (q[s] if u[0] else q[p]) * np.outer(u, u)
+        return M, C, K
+
+    def passage(self, q: dict, v: float, x_start: float, bays: int, sub: int = 16,
+                g: float = 9.81):
+        """Contact forces ``(t, N (steps, 2))`` from the static state with wheel 1 at
+        ``x_start`` (m) for ``bays`` bays; ``t = 0`` when wheel 1 is at ``x = 0``."""
+        from scipy.sparse.linalg import splu
+
+        Mv, Cv, Kv = self.vehicle_matrices(q)
+        kH = np.array([q["k_H_wheel_1"], q["k_H_wheel_2"]])
+        l = np.array([0.0, 2 * q["a"]])
+        E = np.zeros((5, 2))
+        E[3, 0] = E[4, 1] = 1.0
+        weight = g * np.array([q["m_c"], q["m_b"], 0.0, q["m_w"], q["m_w"]])
+        dt = self.h / (v * sub)
+        a0, a1 = 4 / dt**2, 2 / dt
+        solve = splu((self.Ks + a1 * self.Cs + a0 * self.Ms).tocsc()).solve
+        Sv_inv = np.linalg.inv(Kv + a1 * Cv + a0 * Mv)
+        # the static state: the rail under both static loads, the vehicle on its contact
+        # springs over it (its suspension compressed by the weights)
+        P = np.full(2, g * (q["m_c"] / 2 + q["m_b"] / 2 + q["m_w"]))
+        loads = [self._load(x_start - li) for li in l]
+        u = splu(self.Ks.tocsc()).solve(loads[0] * P[0] + loads[1] * P[1])
+        rail_at = np.array([f @ u for f in loads])
+        y = np.linalg.solve(Kv + E @ np.diag(kH) @ E.T, weight + E @ (kH * rail_at))
+        uv, ua = np.zeros(self.n), np.zeros(self.n)
+        yv, ya = np.zeros(5), np.zeros(5)
+        steps = bays * self.per_bay * sub
+        ts, Ns = [], []
+        for i in range(1, steps + 1):
+            x = x_start + v * dt * i
+            loads = [self._load(x - li) for li in l]
+            Rr = self.Ms @ (a0 * u + 4 / dt * uv + ua) + self.Cs @ (a1 * u + uv)
+            Rv = Mv @ (a0 * y + 4 / dt * yv + ya) + Cv @ (a1 * y + yv) + weight
+            u0 = solve(Rr)
+            Phi = np.column_stack([solve(f) for f in loads])       # rail per unit force
+            F = np.array(loads)                                    # (2, n)
+            y0 = Sv_inv @ Rv
+            # N = kH (E^T y - F u), y = y0 - Sv_inv E N, u = u0 + Phi N
+            Amat = np.diag(1 / kH) + E.T @ Sv_inv @ E + F @ Phi
+            N = np.linalg.solve(Amat, E.T @ y0 - F @ u0)
+            new_u, new_y = u0 + Phi @ N, y0 - Sv_inv @ E @ N
+            ua = 4 * (new_u - u) / dt**2 - 4 * uv / dt - ua
+            uv = 2 * (new_u - u) / dt - uv
+            ya = 4 * (new_y - y) / dt**2 - 4 * yv / dt - ya
+            yv = 2 * (new_y - y) / dt - yv
+            u, y = new_u, new_y
+            ts.append(x / v)
+            Ns.append(N)
+        return np.array(ts), np.array(Ns)

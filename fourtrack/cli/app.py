@@ -80,6 +80,23 @@ def build_parser() -> argparse.ArgumentParser:
     ml.add_argument("--force", action="store_true", help="replace an earlier output in --out")
     ml.set_defaults(func=sleepers.moving_load)
 
+    sp = sub.add_parser("sleeper-passing", help="steady contact forces of a train on a smooth "
+                        "rail over sleepers: the sleeper-passing harmonics (N)")
+    sp.add_argument("track", help="a rail on sleepers: catalog track or declaration (.toml)")
+    sp.add_argument("--parameters", required=True, help="preset name or parameter file")
+    sp.add_argument("--override", action="append", metavar="NAME=VALUE",
+                    help="replace one track parameter (SI units); repeatable")
+    sp.add_argument("--train", help="train preset or train file (fourtrack list --trains)")
+    sp.add_argument("--vehicle", help="one vehicle: catalog vehicle model or declaration")
+    sp.add_argument("--vehicle-parameters", help="the vehicle's preset or parameter file")
+    sp.add_argument("--speeds", required=True, help="comma-separated speeds > 0, m/s")
+    sp.add_argument("--f-max", type=float, default=None,
+                    help="highest harmonic kept, Hz (default 2500)")
+    sp.add_argument("--format", choices=("table", "json"), default="table")
+    sp.add_argument("--out", help="folder for JSON and PNG")
+    sp.add_argument("--force", action="store_true", help="replace an earlier output in --out")
+    sp.set_defaults(func=sleepers.sleeper_passing)
+
     def track_options(p: argparse.ArgumentParser) -> None:
         p.add_argument("track", help="catalog track, or a track declaration (.toml)")
         p.add_argument("--parameters", required=True, help="preset name or parameter file")

@@ -1,4 +1,5 @@
-"""``fourtrack receptance`` on a rail on sleepers, and ``fourtrack moving-load``."""
+"""``fourtrack receptance`` on a rail on sleepers, ``fourtrack moving-load`` and
+``fourtrack sleeper-passing``."""
 
 from __future__ import annotations
 
@@ -82,4 +83,50 @@ def moving_load(args: argparse.Namespace) -> int:
     print(f"{'position (m)':>12}" + "".join(f"  {'v=' + f'{v:g}':>14}" for v in speeds))
     for j, x in enumerate(pos):
         print(f"{x:12.4g}" + "".join(f"  {row[j]:14.6e}" for row in result["deflection_m_per_n"]))
+    return 0
+
+
+def sleeper_passing(args: argparse.Namespace) -> int:
+    from fourtrack.runtime.vehicle.formation import load_train
+    from fourtrack.runtime.vehicle.train import Train, Vehicle
+    from fourtrack.study import sleepers
+
+    out = output_folder(args.out, args.force)
+    speeds = numbers(args.speeds, "--speeds")
+    if any(not (v > 0) for v in speeds):
+        raise InputError(f"--speeds {args.speeds}: speeds must be > 0 m/s (the steady state of "
+                         "a train rolling over the sleepers)")
+    if (args.train is None) == (args.vehicle is None):
+        raise InputError("give the vehicles either by --train NAME (or a train file) or by "
+                         "--vehicle MODEL with --vehicle-parameters SET, not both")
+    if args.train is not None:
+        train, label = load_train(args.train).train, args.train
+    else:
+        if args.vehicle_parameters is None:
+            raise InputError(f"--vehicle {args.vehicle}: give --vehicle-parameters (a preset "
+                             "name or a parameter file)")
+        train = Train([Vehicle.from_catalog(args.vehicle, args.vehicle_parameters)])
+        label = f"{args.vehicle} ({args.vehicle_parameters})"
+    track = track_of(args, sleepers=True)
+    with progress(len(speeds), "speeds", "speed") as bar:
+        result = sleepers.sleeper_passing_json(track, train, speeds, args.f_max,
+                                               step=bar.step, train_label=label)
+    if args.out:
+        from fourtrack import plots
+        from fourtrack.study import results
+
+        with results.staged_output(out, f"fourtrack sleeper-passing {args.track}") as stage:
+            (stage / "sleeper_passing.json").write_text(json.dumps(result, allow_nan=False))
+            plots.sleeper_passing_figure(result, stage / "sleeper_passing.png")
+    if args.format == "json":
+        print(json.dumps(result, allow_nan=False))
+        return 0
+    print(f"steady contact forces on a smooth rail over sleepers ({track.module.NAME}, "
+          f"d = {track.spacing:g} m), {label}")
+    print(f"{'v (m/s)':>8} {'wheel':>5} {'min (kN)':>9} {'max (kN)':>9} {'static':>8} "
+          f"{'truncation (N)':>15}")
+    for s, v in enumerate(speeds):
+        for i, row in enumerate(result["contact_force_n"][s]):
+            print(f"{v:8g} {i + 1:5d} {min(row) / 1e3:9.3f} {max(row) / 1e3:9.3f} "
+                  f"{result['static_load_n'][i] / 1e3:8.3f} {result['truncation_n'][s]:15.3g}")
     return 0

@@ -117,3 +117,42 @@ def moving_load_json(track, speeds: Sequence[float], n_positions: int = 32,
                track_model=track.module.NAME, track_parameters=track.parameters.label,
                parameters={"track": track.parameters.provenance()})
     return out
+
+
+def sleeper_passing_json(track: SleeperTrack, train, speeds: Sequence[float],
+                         f_max: float | None = None, samples: int = 128,
+                         step: Step | None = None, train_label: str = "") -> dict:
+    """The steady contact forces of ``train`` on the smooth rail of a rail on sleepers at each
+    speed (:func:`~fourtrack.runtime.sleepers.passage.sleeper_passing`): their harmonics of
+    the sleeper-passing frequency and their history over one bay, per speed and wheel."""
+    from fourtrack.runtime.sleepers.passage import F_MAX, sleeper_passing
+
+    keys = ("frequency_hz", "force_harmonic_real_n", "force_harmonic_imag_n", "time_s",
+            "contact_force_n", "rail_deflection_m", "truncation_n", "quadrature_error_n")
+    out: dict = {"speed_m_s": [float(v) for v in speeds], **{k: [] for k in keys}}
+    for v in speeds:
+        r = sleeper_passing(track, train, float(v), F_MAX if f_max is None else f_max)
+        t, force, rail = r.history(samples)
+        pos = r.orders > 0
+        out["frequency_hz"].append(r.frequency[pos].tolist())
+        # one-sided amplitudes: N(t) = P + sum_m |2 N_m| cos(m Omega_d t + arg N_m)
+        out["force_harmonic_real_n"].append((2 * r.force[pos]).real.T.tolist())
+        out["force_harmonic_imag_n"].append((2 * r.force[pos]).imag.T.tolist())
+        out["time_s"].append(t.tolist())
+        out["contact_force_n"].append(force.T.tolist())
+        out["rail_deflection_m"].append(rail.T.tolist())
+        out["truncation_n"].append(r.truncation)
+        out["quadrature_error_n"].append(r.quadrature_error)
+        if step:
+            step(f"v = {v:g} m/s")
+    out.update(sleeper_spacing_m=track.spacing,
+               wheel_position_m=train.wheel_positions.tolist(),
+               static_load_n=train.static_wheel_loads().tolist(),
+               f_max_hz=float(F_MAX if f_max is None else f_max),
+               note=("steady state on a smooth rail: periodic in d / v; harmonics above f_max "
+                     "left out (truncation_n bounds their effect); t = 0 with the leading "
+                     "wheel over a sleeper; forces positive downward on the rail, the mean "
+                     "is the static load"),
+               track_model=track.module.NAME, track_parameters=track.parameters.label,
+               train=train_label, parameters={"track": track.parameters.provenance()})
+    return out

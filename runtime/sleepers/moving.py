@@ -39,7 +39,7 @@ import numpy as np
 
 from fourtrack.runtime import resources
 from fourtrack.runtime.sleepers.green import rail_receptance, rail_waves
-from fourtrack.runtime.sleepers.quadrature import integrate_real_line
+from fourtrack.runtime.sleepers.quadrature import integrate_oscillating, integrate_real_line
 
 #: Default relative tolerance of the wavenumber integral (of the largest output column).
 EPSREL = 1e-6
@@ -142,3 +142,82 @@ def moving_response(module: ModuleType, params: Mapping[str, float], Omega: np.n
     return MovingResponse(values=np.stack(values, axis=-1) if values else
                           np.zeros((Omega.size, 0), complex), error=error, panels=panels,
                           converged=converged)
+
+
+def _transfer_integrands(module, params, Omega, v, k, orders):
+    """Per ``(Omega, k)``: the smooth parts of :func:`harmonic_transfer`'s integrals, columns
+    ``M`` then ``S_n`` for ``n`` in ``orders`` (without ``exp(i k xi)``)."""
+    d = float(params[module.SPACING])
+    omega = Omega[:, None] - v * k
+    tiny = 1e-9 * max(1.0, float(np.max(np.abs(Omega), initial=0.0))) + 1e-9
+    omega = np.where(np.abs(omega) < tiny, tiny, omega)
+    w = rail_waves(module, params, omega)
+    H = rail_receptance(w.N, w.D, k)
+    regular = 1 + w.K_s * w.lattice_hat_regular(k)
+    den = regular + w.K_s * H / d
+    out = np.empty(k.shape + (1 + len(orders),), dtype=complex)
+    out[..., 0] = H * regular / den / (2 * np.pi)
+    # all the shifted free rails at once (one broadcast, not a list of columns)
+    s = (k[..., None] + 2 * np.pi / d * np.asarray(orders, dtype=float)) ** 2
+    N, D = [c[..., None] for c in w.N], [c[..., None] for c in w.D]
+    out[..., 1:] = (w.K_s * H / den / (2 * np.pi * d))[..., None] * (D[0] * s + D[1]) / (
+        (N[0] * s + N[1]) * s + N[2])
+    return out
+
+
+def harmonic_transfer(module: ModuleType, params: Mapping[str, float], Omega: np.ndarray,
+                      v: float, xis, orders, epsrel: float = EPSREL) -> MovingResponse:
+    """The Floquet harmonics between two points riding together: a force ``F exp(i Omega
+    t)`` passing ``x0`` at ``t = 0`` at ``v``, the rail at ``x0 + xi + v t`` moves
+
+        w = F [M(xi) + sum_{n != 0} exp(i 2 pi n (x0 + xi) / d) S_n(xi) exp(i n 2 pi v t / d)]
+            exp(i Omega t),
+
+        M(xi)   = (1/2pi) int H (1 + K_s (G_hat - H/d)) / (1 + K_s G_hat) exp(i k xi) dk,
+        S_n(xi) = -(1/2pi d) int K_s H(k) H(k + 2 pi n/d) / (1 + K_s G_hat) exp(i k xi) dk,
+
+    (the terms of the deflection's closed form of the module docstring, harmonic by harmonic;
+    at ``xi = 0`` the ``W_n`` above).  ``values`` ``(n_Omega, len(xis), 1 + len(orders))``:
+    ``M`` then ``S_n`` for ``n`` in ``orders`` (m/N).
+
+    Accuracy: ``xi = 0`` as :func:`moving_response`; every other ``xi`` by Filon panels
+    (:func:`~fourtrack.runtime.sleepers.quadrature.integrate_oscillating`) on ``|k| <= K``,
+    tolerance ``epsrel`` of the largest point value at that frequency, and the cut tail of
+    ``M`` (``~ c / k^2``, monotone) bounded by ``2 |f(K)| / |xi|``, added to ``error``.
+    """
+    Omega = np.atleast_1d(np.asarray(Omega, dtype=float))
+    d = float(params[module.SPACING])
+    xis, orders = np.asarray(xis, dtype=float), tuple(int(n) for n in orders)
+    ncol = 1 + len(orders)
+    pairs = max(1000, min(200_000, int(resources.budget() / 4 // (15 * 16 * (40 + ncol)))))
+
+    def smooth(index, k):
+        out = _transfer_integrands(module, params, Omega[index], v, k, orders)
+        out[..., 1:] *= -1
+        return out
+
+    point = integrate_real_line(smooth, Omega.size, 2 * np.pi / d, epsrel=epsrel / 2,
+                                max_pairs=pairs)
+    values = np.zeros((Omega.size, xis.size, ncol), dtype=complex)
+    values[:, xis == 0] = point.values[:, None]
+    error, panels, converged = point.error.copy(), point.panels.copy(), point.converged.copy()
+    far = xis[xis != 0]
+    if far.size:
+        reach = (2 * max((abs(n) for n in orders), default=0) + 4) * 2 * np.pi / d
+        k_max = max(K_TAIL_BAYS * 2 * np.pi / d, 4 * reach)
+        fine = np.linspace(0, reach, int(round(4 * reach * d / (2 * np.pi))) + 1)
+        coarse = reach * 1.5 ** np.arange(1, int(np.ceil(np.log(k_max / reach) / np.log(1.5))) + 1)
+        half = np.concatenate([fine, coarse])
+        edges = np.concatenate([-half[:0:-1], half])
+        scale = np.max(np.abs(point.values), axis=1)
+        out = integrate_oscillating(smooth, Omega.size, far, edges, epsrel=0.0,
+                                    epsabs=epsrel / 2 * scale,
+                                    max_pairs=max(100, pairs // (2 * far.size + 1)))
+        values[:, xis != 0] = out.values.reshape(Omega.size, far.size, ncol)
+        ends = smooth(np.arange(Omega.size), np.array([[-edges[-1], edges[-1]]]).repeat(
+            Omega.size, axis=0))[..., 0]
+        tail = 2 * np.max(np.abs(ends), axis=1) / np.min(np.abs(far))
+        error = np.maximum(error, out.error + tail)
+        panels += out.panels
+        converged &= out.converged & (out.error + tail <= epsrel * scale)
+    return MovingResponse(values=values, error=error, panels=panels, converged=converged)

@@ -73,11 +73,19 @@ def integrate_real_line(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], n: 
     linear = k_max is not None
     edges = (np.linspace(-np.pi / 2, np.pi / 2, start + 1) if not linear
              else np.linspace(-k_max, k_max, start + 1))
-    idx = np.repeat(np.arange(n), start)
+    return _adaptive(lambda idx, lo, hi: _panels(fun, idx, lo, hi, k_scale, max_pairs, linear),
+                     n, edges, span, epsrel, epsabs, rounds)
+
+
+def _adaptive(evaluate, n, edges, span, epsrel, epsabs, rounds) -> Integral:
+    """The refinement loop: ``evaluate(idx, lo, hi)`` gives every panel's values ``(p,
+    n_out)`` and error estimate ``(p,)``; a panel is kept when its integrand has met its
+    tolerance or the panel its share of it (by length), else bisected."""
+    idx = np.repeat(np.arange(n), edges.size - 1)
     lo, hi = np.tile(edges[:-1], n), np.tile(edges[1:], n)
     accepted = error = panels = None
     for round_ in range(rounds + 1):
-        val, err = _panels(fun, idx, lo, hi, k_scale, max_pairs, linear)
+        val, err = evaluate(idx, lo, hi)
         if accepted is None:
             accepted = np.zeros((n, val.shape[1]), dtype=complex)
             error, panels = np.zeros(n), np.zeros(n, dtype=int)
@@ -122,3 +130,66 @@ def _panels(fun, idx, lo, hi, k_scale, max_pairs, linear):
         vals.append(kron)
         errs.append(np.max(np.abs(kron - gauss), axis=1))
     return np.concatenate(vals), np.concatenate(errs)
+
+
+def _filon_matrix(nodes: np.ndarray) -> np.ndarray:
+    """``C`` with ``ell_j(t) = sum_m C[m, j] P_m(t)``: the Lagrange polynomials of ``nodes``
+    in the Legendre basis."""
+    V = np.polynomial.legendre.legvander(nodes, nodes.size - 1)
+    return np.linalg.inv(V)
+
+
+_C15, _C7 = _filon_matrix(X15), _filon_matrix(X15[1::2])
+
+
+def filon_weights(omega: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """``int_-1^1 ell_j(t) exp(i omega t) dt`` for every ``omega`` (any shape): ``(...,
+    nodes)``.  ``exp(i omega t) = sum_m (2m+1) i^m j_m(omega) P_m(t)`` (spherical Bessel
+    functions) and ``int P_m P_n = 2 / (2m+1) delta_mn``, so the weight is ``sum_m C[m, j]
+    2 i^m j_m(omega)``: exact for polynomials of the nodes' degree, whatever ``omega``."""
+    from scipy.special import spherical_jn
+
+    m = np.arange(C.shape[0])
+    jm = spherical_jn(m, np.asarray(omega, dtype=float)[..., None])
+    return (2 * (1j ** m) * jm) @ C
+
+
+def integrate_oscillating(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], n: int,
+                          xis: np.ndarray, edges: np.ndarray, epsrel: float = 1e-6,
+                          epsabs: float | np.ndarray = 0.0, rounds: int = 30,
+                          max_pairs: int = 20_000) -> Integral:
+    """``int f_i(k) exp(i k xi) dk`` over ``edges[0] <= k <= edges[-1]`` for every ``xi`` of
+    ``xis`` (m) at once: ``values`` of shape ``(n, len(xis) * n_out)``, ``xi`` major.
+
+    ``fun(index, k)`` returns the smooth parts ``f`` ``(m, 15, n_out)`` only.  Each panel is
+    integrated by Filon's idea: ``f`` interpolated at the 15 Kronrod nodes (and the 7 Gauss
+    nodes, for the error estimate) and the oscillating factor integrated exactly against the
+    interpolant (:func:`filon_weights`), so the panels follow the smoothness of ``f``, not
+    the oscillation ``exp(i k xi)``: a wheel 20 m away costs no more than one at 2 m.  The
+    estimate is ``max |K15 - G7|`` over the ``xi`` and outputs; ``epsabs`` (per integrand)
+    lets the caller measure the tolerance against a larger integral than these.
+    """
+    xis = np.asarray(xis, dtype=float)
+    resources.check("the oscillating wavenumber quadrature",
+                    16.0 * max_pairs * (15 * (1 + 2 * xis.size) + 2 * xis.size) * 8
+                    + 3 * 8.0 * MAX_PANELS,
+                    {"field points xi": str(xis.size), "integrands": str(n)},
+                    "ask for fewer field points at a time")
+
+    def evaluate(idx, lo, hi):
+        vals, errs = [], []
+        for s in range(0, idx.size, max_pairs):
+            a, b = lo[s:s + max_pairs], hi[s:s + max_pairs]
+            mid, half = (a + b) / 2, (b - a) / 2
+            f = fun(idx[s:s + max_pairs], mid[:, None] + half[:, None] * X15[None, :])
+            omega = half[:, None] * xis[None, :]
+            shift = half[:, None] * np.exp(1j * mid[:, None] * xis[None, :])
+            kron = np.einsum("pxj,pjc->pxc", filon_weights(omega, _C15) * shift[..., None], f)
+            gauss = np.einsum("pxj,pjc->pxc", filon_weights(omega, _C7) * shift[..., None],
+                              f[:, 1::2])
+            vals.append(kron.reshape(kron.shape[0], -1))
+            errs.append(np.max(np.abs(kron - gauss), axis=(1, 2)))
+        return np.concatenate(vals), np.concatenate(errs)
+
+    return _adaptive(evaluate, n, np.asarray(edges, dtype=float), edges[-1] - edges[0],
+                     epsrel, epsabs, rounds)
