@@ -73,3 +73,54 @@ class Moving:
         from fourtrack.study.sleepers import moving_load_json
 
         moving_load_json(self.track, [30.0], 32)
+
+
+class Passing:
+    """``fourtrack sleeper-passing``'s work at the defaults (``f_max`` 2500 Hz): the paper's
+    bogie at 80 m/s (19 harmonics) and the four-car Manchester benchmark train (16 wheels,
+    63 offsets between them) at 80 m/s."""
+
+    number, repeat, timeout = 1, 1, 900
+
+    def setup(self):
+        from fourtrack.runtime.vehicle.formation import load_train
+        from fourtrack.runtime.vehicle.train import Train, Vehicle
+
+        self.track = _track()
+        self.bogie = Train([Vehicle.from_catalog("bogie_5dof_hertz", "bogie_5dof_hertz_paper")])
+        self.train = load_train("manchester_benchmark_train").train
+
+    def time_fourtrack_sleeper_passing_bogie_80_m_s(self):
+        from fourtrack.runtime.sleepers.passage import sleeper_passing
+
+        sleeper_passing(self.track, self.bogie, 80.0)
+
+    def time_fourtrack_sleeper_passing_4_car_train_80_m_s(self):
+        from fourtrack.runtime.sleepers.passage import sleeper_passing
+
+        sleeper_passing(self.track, self.train, 80.0)
+
+
+class PassingFiniteElement:
+    """``track_baseline_*``: the same bogie on the time-domain finite-element rail of
+    ``tests/fe_rail.py`` (120 bays, 24 elements a bay, 16 bays run from the static state:
+    the test's settings, which meet the Floquet solution to about 1 %)."""
+
+    number, repeat, timeout = 1, 1, 900
+    unit = "seconds"
+
+    def setup(self):
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+        from fe_rail import BogieOnFiniteRail
+
+        from fourtrack.runtime.vehicle.train import Vehicle
+
+        self.fe = BogieOnFiniteRail(_track().params, n_bays=60, per_bay=24)
+        self.q = dict(Vehicle.from_catalog("bogie_5dof_hertz", "bogie_5dof_hertz_paper").params)
+
+    def track_baseline_finite_element_bogie_16_bays_80_m_s(self):
+        import time
+
+        t = time.perf_counter()
+        self.fe.passage(self.q, 80.0, -8 * self.fe.d, 16, sub=8)
+        return time.perf_counter() - t

@@ -5,6 +5,8 @@ Public API (imported lazily, so that ``import fourtrack`` stays cheap)
 Track, Vehicle, Train          the structure and the vehicles (runtime.track / runtime.train)
 SleeperTrack                   a rail on discrete sleepers: receptances at rest, moving
                                loads and their Floquet harmonics (runtime.sleepers)
+sleeper_passing                a train's steady contact forces on a smooth rail over the
+                               sleepers: the sleeper-passing harmonics (runtime.sleepers)
 load_train, list_trains        a train by name or from a train file: a Formation, its
                                ``train`` placed coupler to coupler (runtime.vehicle.formation)
 CosineDip, Harmonic, SampledProfile
@@ -37,6 +39,7 @@ from fourtrack._version import __version__
 _API = {
     "Track": "fourtrack.runtime.track.track",
     "SleeperTrack": "fourtrack.runtime.sleepers.track",
+    "sleeper_passing": "fourtrack.runtime.sleepers.passage",
     "Vehicle": "fourtrack.runtime.vehicle.train",
     "Train": "fourtrack.runtime.vehicle.train",
     "load_train": "fourtrack.runtime.vehicle.formation",

@@ -44,9 +44,10 @@ LAYERS = {
                                  "fourtrack.runtime.excitation", "fourtrack.runtime.passage"},
     "fourtrack.runtime.inverse": {"fourtrack.runtime", "fourtrack.runtime.catalog",
                                   "fourtrack.runtime.track"},
-    # the rail on discrete supports: its own Green's functions, beside the continuous track
+    # the rail on discrete supports: its own Green's functions, beside the continuous track,
+    # and the vehicles that roll over it
     "fourtrack.runtime.sleepers": {"fourtrack.runtime", "fourtrack.runtime.catalog",
-                                   "fourtrack.runtime.track"},
+                                   "fourtrack.runtime.track", "fourtrack.runtime.vehicle"},
     # nonlinear contact in time: on the track's receptances and the vehicles' matrices
     "fourtrack.runtime.contact": {"fourtrack.runtime", "fourtrack.runtime.catalog",
                                   "fourtrack.runtime.track", "fourtrack.runtime.vehicle",

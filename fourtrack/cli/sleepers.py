@@ -87,6 +87,7 @@ def moving_load(args: argparse.Namespace) -> int:
 
 
 def sleeper_passing(args: argparse.Namespace) -> int:
+    from fourtrack.runtime.sleepers.track import SleeperTrack
     from fourtrack.runtime.vehicle.formation import load_train
     from fourtrack.runtime.vehicle.train import Train, Vehicle
     from fourtrack.study import sleepers
@@ -108,6 +109,10 @@ def sleeper_passing(args: argparse.Namespace) -> int:
         train = Train([Vehicle.from_catalog(args.vehicle, args.vehicle_parameters)])
         label = f"{args.vehicle} ({args.vehicle_parameters})"
     track = track_of(args, sleepers=True)
+    if not isinstance(track, SleeperTrack):
+        raise InputError(f"{args.track}: a continuous track has no sleeper passing (its rail "
+                         "is the same everywhere); give a rail on sleepers (fourtrack list), or "
+                         "use fourtrack run for passages on this track")
     with progress(len(speeds), "speeds", "speed") as bar:
         result = sleepers.sleeper_passing_json(track, train, speeds, args.f_max,
                                                step=bar.step, train_label=label)

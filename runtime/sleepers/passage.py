@@ -44,7 +44,7 @@ F_MAX = 2500.0
 #: forces' truncation error is far larger.
 EPSREL_PASSAGE = 1e-5
 #: The most harmonics ``Q`` (each side): the system has ``2 Q`` blocks of the wheels.
-MAX_ORDER = 400
+MAX_ORDER = 200
 
 
 @dataclass(frozen=True)
@@ -91,6 +91,9 @@ def sleeper_passing(track: SleeperTrack, train: Train, v: float, f_max: float = 
     """The steady contact forces of ``train`` at ``v`` (m/s) on the smooth rail of ``track``
     (module docstring), harmonics up to ``f_max`` (Hz) of the sleeper-passing frequency."""
     where = "sleeper_passing"
+    if not isinstance(track, SleeperTrack):
+        raise checks.InputValueError(f"{where}: track is a {type(track).__name__}; give a "
+                                     "SleeperTrack (a continuous track has no sleeper passing)")
     track._check_damped(where)
     v = checks.real(where, "v", v, "m/s")
     if not v > 0:
@@ -117,6 +120,9 @@ def sleeper_passing(track: SleeperTrack, train: Train, v: float, f_max: float = 
                     + 16.0 * (2 * Q * m) ** 2 * 3,
                     {"harmonics": str(Q), "wheels": str(m), "wheel offsets": str(offsets.size)},
                     "give a smaller f_max or fewer vehicles")
+    resources.check_time("the sleeper-passing harmonics", estimate_seconds(Q, offsets.size),
+                         {"harmonics": str(Q), "wheel offsets": str(offsets.size)},
+                         "give a smaller f_max (fewer harmonics) or fewer vehicles")
     Omega = np.arange(-Q, Q + 1) * 2 * np.pi * v / d
     out = harmonic_transfer(track.module, track.params, Omega[Q:], v, offsets,
                             orders[orders != 0], epsrel=epsrel)
@@ -142,6 +148,16 @@ def sleeper_passing(track: SleeperTrack, train: Train, v: float, f_max: float = 
         speed=float(v), spacing=d, positions=l, static_load=P, orders=np.arange(-Q, Q + 1),
         force=force, rail=rail, truncation=float(np.sum(np.abs(force - coarse), axis=0).max()),
         quadrature_error=rel * float(np.sum(np.abs(force), axis=0).max() + np.abs(P).max()))
+
+
+def estimate_seconds(Q: int, offsets: int) -> float:
+    """Rough time (s) on the reference 2-core machine: every frequency and harmonic column is
+    integrated over panels that grow with the highest harmonic, so about ``Q^3``; the wheels'
+    offsets other than 0 share one set of integrands, each adding its oscillating weights
+    (measured at ``Q = 19``: one wheel 2.1 s, a bogie 6.5 s, a 16-wheel train with 63 offsets
+    70 s; a bogie at ``Q = 50`` 102 s)."""
+    far = max(0, offsets - 1)
+    return 2.1 * (Q / 19) ** 3 * (1 if far == 0 else 2.1 + 0.5 * far)
 
 
 def _solve(A, K, P, Q, order):

@@ -1,0 +1,183 @@
+"""A train rolling over the sleepers: each number against an independent source.
+
+- the Floquet harmonics between two riding points (any offset) at ``v -> 0`` against the
+  bay's Fourier coefficients of the exact transfer receptance at rest, and their Filon
+  quadrature against brute-force Gauss–Legendre panels;
+- the steady contact forces of a bogie on its contact springs against a time-domain
+  finite-element rail with the sleepers as masses, the bogie written out by hand;
+- the truncation estimate against a run with twice the harmonics; refusals; the command's
+  JSON contract.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from fe_rail import BogieOnFiniteRail
+
+from fourtrack.runtime import checks
+from fourtrack.runtime.sleepers.moving import _transfer_integrands, harmonic_transfer
+from fourtrack.runtime.sleepers.passage import sleeper_passing
+from fourtrack.runtime.sleepers.track import SleeperTrack
+from fourtrack.runtime.vehicle.train import Train, Vehicle
+
+TRACK = SleeperTrack.from_catalog("rail_on_sleepers", "rail_on_sleepers_uic60")
+D = TRACK.spacing
+BOGIE = Vehicle.from_catalog("bogie_5dof_hertz", "bogie_5dof_hertz_paper")
+
+
+def _bay_coefficients(Omega, x0, xi, orders, samples=64):
+    """``W_n`` of a slowly moving load as the bay's Fourier coefficients of the receptance at
+    rest from ``x0 + s`` to ``x0 + s + xi`` (``s`` across one bay)."""
+    s = np.arange(samples) / samples * D
+    G = np.array([TRACK.transfer(Omega, (x0 + si) % D, [(x0 + si) % D + xi])[:, 0] for si in s])
+    c = np.fft.fft(G, axis=0) / samples
+    return np.stack([c[n % samples] for n in orders], axis=-1)       # (n_Omega, orders)
+
+
+def test_harmonics_between_riding_points_tend_to_the_bay_coefficients_at_rest():
+    Omega = 2 * np.pi * np.array([300.0, 1000.0])
+    x0, orders, xis = 0.13, (-3, -2, -1, 1, 2, 3), (0.0, 2.5, -1.7, 17.5)
+    point = np.abs(TRACK.receptance(Omega, x0))
+    errors = {}
+    for v in (0.02, 0.01):
+        out = harmonic_transfer(TRACK.module, TRACK.params, Omega, v, xis, orders)
+        assert out.converged.all()
+        for j, xi in enumerate(xis):
+            ref = _bay_coefficients(Omega, x0, xi, (0, *orders))
+            # W_0 = M, W_n = exp(i 2 pi n (x0 + xi) / d) S_n
+            got = np.concatenate([out.values[:, j, :1], np.exp(
+                2j * np.pi * np.array(orders) * (x0 + xi) / D) * out.values[:, j, 1:]], axis=1)
+            errors[v, xi] = np.max(np.abs(got - ref), axis=1) / point
+    for xi in xis:
+        # measured at v = 0.02 m/s: up to 2.6e-4 (a first-order Doppler term: halves with v),
+        # and a floor near 1e-5 from the 64 samples of the bay
+        assert np.all(errors[0.02, xi] < 4e-4)
+        assert np.all(errors[0.01, xi] < 0.6 * errors[0.02, xi] + 2e-5)
+
+
+def test_filon_panels_against_brute_force_gauss_legendre():
+    v, Omega, orders, xis = 30.0, np.array([2 * np.pi * 700.0]), (-4, -1, 2, 5), (2.5, -20.0)
+    out = harmonic_transfer(TRACK.module, TRACK.params, Omega, v, (0.0, *xis), orders)
+    # the same integrands on 400,000 fixed panels of 12 nodes over |k| <= K (the Filon
+    # panels' own cut), no adaptivity, no oscillating weights
+    K, panels = 400 * 2 * np.pi / D * 4, 400_000
+    x, w = np.polynomial.legendre.leggauss(12)
+    edges = np.linspace(-K, K, panels + 1)
+    ref = np.zeros((len(xis), 1 + len(orders)), dtype=complex)
+    for lo in range(0, panels, 20_000):
+        a, b = edges[lo:lo + 20_000], edges[lo + 1:lo + 20_001]
+        k = ((a + b) / 2)[:, None] + ((b - a) / 2)[:, None] * x
+        f = _transfer_integrands(TRACK.module, TRACK.params, Omega, v, k.reshape(1, -1),
+                                 orders)[0]
+        f[:, 1:] *= -1
+        wk = (((b - a) / 2)[:, None] * w).reshape(-1)
+        for j, xi in enumerate(xis):
+            ref[j] += (f * (wk * np.exp(1j * k.reshape(-1) * xi))[:, None]).sum(axis=0)
+    scale = np.abs(out.values[0, 0]).max()
+    assert np.max(np.abs(out.values[0, 1:] - ref)) / scale < 2e-6
+
+
+def test_negative_frequencies_are_the_conjugates():
+    Omega = 2 * np.pi * np.array([-700.0, 700.0])
+    orders = (-2, -1, 1, 2)
+    out = harmonic_transfer(TRACK.module, TRACK.params, Omega, 30.0, (0.0, 2.5, -2.5), orders)
+    neg, pos = out.values
+    np.testing.assert_allclose(neg[:, 0], np.conj(pos[:, 0]), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(neg[:, 1:], np.conj(pos[:, :0:-1]), rtol=0, atol=1e-15)
+
+
+def _harmonics_with_trend(t, N, period, orders):
+    """Least squares over whole bays: a quadratic trend (the slow start transient) and the
+    harmonics ``orders`` of ``1 / period``: their complex amplitudes ``c_m``."""
+    Od = 2 * np.pi / period
+    tc = (t - t.mean()) / np.ptp(t)
+    X = np.column_stack([np.ones_like(t), tc, tc**2] + [np.cos(m * Od * t) for m in orders]
+                        + [np.sin(m * Od * t) for m in orders])
+    coef = np.linalg.lstsq(X, N, rcond=None)[0]
+    n = len(orders)
+    return (coef[3:3 + n] - 1j * coef[3 + n:]) / 2, coef[0]
+
+
+def test_bogie_on_sleepers_against_a_time_domain_finite_element_rail():
+    v, per_bay, sub, bays = 80.0, 24, 8, 16
+    q, p = dict(BOGIE.params), dict(TRACK.params)
+    fe = BogieOnFiniteRail(p, n_bays=60, per_bay=per_bay)
+    t, N = fe.passage(q, v, -bays / 2 * D, bays, sub=sub)
+    last = slice(-4 * per_bay * sub, None)                     # the last four bays
+    r = sleeper_passing(TRACK, Train([BOGIE]), v)
+    orders = np.arange(1, 11)                                  # to 1.3 kHz; the elements'
+    # crossing frequency v / h = 3.2 kHz excites the FE model's own harmonic 24
+    c, mean = _harmonics_with_trend(t[last], N[last], r.period, orders)
+    ref = r.force[np.searchsorted(r.orders, orders)]
+    # measured: 0.70 % and 0.89 % (0.41 % and 0.51 % with 48 elements a bay: the FE model
+    # converges to the Floquet solution)
+    rel = np.abs(c - ref).sum(axis=0) / np.abs(ref).sum(axis=0)
+    assert np.all(rel < 1.5e-2)
+    # the sleeper-passing harmonic itself is of kN (two-sided coefficients: the amplitude
+    # of the cosine is twice), far above the errors
+    assert np.all(np.abs(ref[0]) > 1e3)
+    np.testing.assert_allclose(mean, r.static_load, rtol=5e-4)
+
+
+def test_truncation_estimate_is_honest():
+    train = Train([BOGIE])
+    coarse = sleeper_passing(TRACK, train, 80.0, f_max=1300.0)          # Q = 10
+    fine = sleeper_passing(TRACK, train, 80.0, f_max=2600.0)            # Q = 20
+    _, Nc, _ = coarse.history(256)
+    _, Nf, _ = fine.history(256)
+    true = np.max(np.abs(Nc - Nf))
+    # the estimate (Q against 2Q/3) is of the size of the true error, not far below it
+    assert 0.3 * true < coarse.truncation < 4 * true
+    assert fine.truncation < coarse.truncation
+
+
+def test_refusals_name_the_value():
+    train = Train([BOGIE])
+    with pytest.raises(checks.InputValueError, match="v = 0"):
+        sleeper_passing(TRACK, train, 0.0)
+    with pytest.raises(checks.InputValueError, match="sleeper-passing frequency"):
+        sleeper_passing(TRACK, train, 80.0, f_max=100.0)
+    with pytest.raises(checks.InputValueError, match="harmonics"):
+        sleeper_passing(TRACK, train, 1.0)
+    with pytest.raises(checks.InputValueError, match="damper"):
+        sleeper_passing(TRACK.undamped(), train, 80.0)
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "fourtrack.cli", *args], capture_output=True,
+                          text=True, timeout=600)
+
+
+def test_command_contract(tmp_path):
+    base = ("sleeper-passing", "rail_on_sleepers", "--parameters", "rail_on_sleepers_uic60")
+    r = run_cli(*base, "--vehicle", "bogie_5dof_hertz", "--vehicle-parameters",
+                "bogie_5dof_hertz_paper", "--speeds", "60,80", "--f-max", "700",
+                "--format", "json", "--out", str(tmp_path / "out"))
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["speed_m_s"] == [60.0, 80.0]
+    for s, v in enumerate(out["speed_m_s"]):
+        Q = int(np.ceil(700 * D / v))
+        np.testing.assert_allclose(out["frequency_hz"][s], np.arange(1, Q + 1) * v / D)
+        assert np.shape(out["force_harmonic_real_n"][s]) == (2, Q)
+        assert np.shape(out["contact_force_n"][s]) == (2, len(out["time_s"][s]))
+        # the mean of the history is the static load (the harmonics' mean is zero)
+        np.testing.assert_allclose(np.mean(out["contact_force_n"][s], axis=1),
+                                   out["static_load_n"], rtol=1e-12)
+    assert out["wheel_position_m"] == [0.0, 2.5]
+    assert (tmp_path / "out" / "sleeper_passing.png").is_file()
+    bad = run_cli(*base, "--vehicle", "bogie_5dof_hertz", "--train", "ice3_8car",
+                  "--speeds", "80")
+    assert bad.returncode == 2 and "not both" in bad.stderr
+    bad = run_cli(*base, "--vehicle", "bogie_5dof_hertz", "--vehicle-parameters",
+                  "bogie_5dof_hertz_paper", "--speeds", "0")
+    assert bad.returncode == 2 and "> 0 m/s" in bad.stderr
+    bad = run_cli("sleeper-passing", "slab_track", "--parameters", "slab_track_paper",
+                  "--vehicle", "bogie_5dof_hertz", "--vehicle-parameters",
+                  "bogie_5dof_hertz_paper", "--speeds", "80")
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr
