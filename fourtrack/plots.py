@@ -245,3 +245,34 @@ def sleeper_passing_figure(result: dict, path: Path) -> Path:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
     return save(fig, path)
+
+
+def floquet_dispersion_figure(doc: dict, path: Path, title: str = "") -> Path:
+    """The two Floquet waves of a rail on sleepers: wavenumber folded into the Brillouin zone
+    and decay (dB/m) against frequency; undamped, the stop bands (decay > 0) shaded."""
+    f = np.asarray(doc["frequency_hz"])
+    k = np.asarray(doc["floquet_wavenumber_rad_per_m"])
+    decay = np.asarray(doc["floquet_decay_db_per_m"])
+    d = doc["sleeper_spacing_m"]
+    fig, (ax_k, ax_d) = plt.subplots(2, 1, figsize=(7.5, 6.5), sharex=True,
+                                     constrained_layout=True)
+    for j, style in enumerate(("o", "s")):
+        ax_k.plot(f, k[j], style, ms=2, label=f"Floquet wave {j + 1}")
+        # a wave of a pass band does not decay (undamped): not drawn on the log axis
+        ax_d.semilogy(f, np.where(decay[j] > 1e-3, decay[j], np.nan), style, ms=2,
+                      label=f"Floquet wave {j + 1}")
+    ax_k.axhline(np.pi / d, color="0.5", lw=0.8, ls="--", label="pi / d (pinned-pinned)")
+    if doc.get("undamped"):
+        stop = np.min(decay, axis=0) > 1e-3        # both waves decay: no wave propagates
+        for a in (ax_k, ax_d):
+            a.fill_between(f, 0, 1, where=stop, transform=a.get_xaxis_transform(),
+                           color="0.85", label="stop band")
+    ax_k.set_ylabel("wavenumber within the\nBrillouin zone (rad/m)")
+    ax_d.set_ylabel("decay (dB/m)")
+    ax_d.set_xlabel("frequency (Hz)")
+    ax_k.set_title(title or f"Floquet waves, sleepers at {d:g} m"
+                   + (" (undamped)" if doc.get("undamped") else ""))
+    for a in (ax_k, ax_d):
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=8)
+    return save(fig, path)

@@ -351,7 +351,7 @@ def test_moving_load_on_a_continuous_track_is_the_beam_on_elastic_foundation():
                                                             rel=1e-5)
 
 
-def test_undamped_floquet_wave_at_the_pinned_pinned_frequency():
+def test_undamped_floquet_wave_at_the_pinned_pinned_frequency(tmp_path):
     # where the free rail's wavenumber is pi / d (a half wave per bay, nodes at the
     # sleepers), the supports do no work: an undamped Floquet wave with r = -1 exists there
     # whatever the support.  The free Timoshenko rail's dispersion relation, written out:
@@ -366,8 +366,10 @@ def test_undamped_floquet_wave_at_the_pinned_pinned_frequency():
     # a band edge: r = -1 is a double root, resolved to sqrt(machine epsilon)
     assert abs(g[j].real) < 1e-6 and abs(abs(g[j].imag) - np.pi / D) < 1e-6
     r = run_cli("dispersion", "rail_on_sleepers", "--parameters", "rail_on_sleepers_uic60",
-                "--frequency-range", "100", "3000", "5", "--undamped", "--format", "json")
+                "--frequency-range", "100", "3000", "5", "--undamped", "--format", "json",
+                "--out", str(tmp_path / "disp"))
     assert r.returncode == 0, r.stderr
+    assert (tmp_path / "disp" / "dispersion.png").is_file()
     out = json.loads(r.stdout)
     assert np.shape(out["floquet_decay_db_per_m"]) == (2, 5)
     # undamped: every frequency has a wave in a pass band or a pair decaying alike

@@ -113,8 +113,13 @@ def _floquet(args, out, track, f) -> int:
            "floquet_decay_db_per_m": (20 / np.log(10) * np.abs(g.real)).tolist(),
            "floquet_wavenumber_rad_per_m": np.abs(g.imag).tolist(),
            "parameters": {"track": t.parameters.provenance()}}
-    staged(args, out, "dispersion", lambda stage: (
-        stage / "dispersion.json").write_text(json.dumps(doc) + "\n"))
+    def write(stage):
+        from fourtrack import plots
+
+        (stage / "dispersion.json").write_text(json.dumps(doc) + "\n")
+        plots.floquet_dispersion_figure(doc, stage / "dispersion.png")
+
+    staged(args, out, "dispersion", write)
     if args.format == "json":
         print(results.dumps(doc))
         return 0

@@ -27,6 +27,7 @@ H exp(i k x) / d`` are then computed from Bernoulli's generating function
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import ModuleType
@@ -58,10 +59,16 @@ def phi(u: np.ndarray, t: float, exp_u: np.ndarray | None = None) -> np.ndarray:
         return out
     us = u[small]
     acc = np.zeros_like(us)
-    for n in range(_TERMS, 0, -1):
-        acc = acc * us + _bernoulli_poly(n, 1.0 - t) / _FACT[n]
+    for c in _series(float(t)):
+        acc = acc * us + c
     out[small] = acc
     return out
+
+
+@functools.lru_cache(maxsize=64)
+def _series(t: float) -> tuple[float, ...]:
+    """``B_n(1 - t) / n!`` for ``n = TERMS .. 1`` (the series of :func:`phi`, highest first)."""
+    return tuple(float(_bernoulli_poly(n, 1.0 - t) / _FACT[n]) for n in range(_TERMS, 0, -1))
 
 
 @dataclass(frozen=True)

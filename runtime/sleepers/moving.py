@@ -144,6 +144,13 @@ def moving_response(module: ModuleType, params: Mapping[str, float], Omega: np.n
                           converged=converged)
 
 
+def _real_if_exact(c: np.ndarray) -> np.ndarray:
+    """An undamped rail's coefficients at real ``omega`` are real: the shifted free rails are
+    then computed in real arithmetic (four times fewer operations than complex)."""
+    c = np.asarray(c) * np.ones(1)
+    return c.real if not np.any(c.imag) else c
+
+
 def _transfer_integrands(module, params, Omega, v, k, orders):
     """Per ``(Omega, k)``: the smooth parts of :func:`harmonic_transfer`'s integrals, columns
     ``M`` then ``S_n`` for ``n`` in ``orders`` (without ``exp(i k xi)``)."""
@@ -159,7 +166,7 @@ def _transfer_integrands(module, params, Omega, v, k, orders):
     out[..., 0] = H * regular / den / (2 * np.pi)
     # all the shifted free rails at once (one broadcast, not a list of columns)
     s = (k[..., None] + 2 * np.pi / d * np.asarray(orders, dtype=float)) ** 2
-    N, D = [c[..., None] for c in w.N], [c[..., None] for c in w.D]
+    N, D = [_real_if_exact(c)[..., None] for c in w.N], [_real_if_exact(c)[..., None] for c in w.D]
     out[..., 1:] = (w.K_s * H / den / (2 * np.pi * d))[..., None] * (D[0] * s + D[1]) / (
         (N[0] * s + N[1]) * s + N[2])
     return out
@@ -180,44 +187,51 @@ def harmonic_transfer(module: ModuleType, params: Mapping[str, float], Omega: np
     at ``xi = 0`` the ``W_n`` above).  ``values`` ``(n_Omega, len(xis), 1 + len(orders))``:
     ``M`` then ``S_n`` for ``n`` in ``orders`` (m/N).
 
-    Accuracy: ``xi = 0`` as :func:`moving_response`; every other ``xi`` by Filon panels
-    (:func:`~fourtrack.runtime.sleepers.quadrature.integrate_oscillating`) on ``|k| <= K``,
-    tolerance ``epsrel`` of the largest point value at that frequency, and the cut tail of
-    ``M`` (``~ c / k^2``, monotone) bounded by ``2 |f(K)| / |xi|``, added to ``error``.
+    Accuracy: ``M(0)`` as :func:`moving_response` (over the whole line); everything else by
+    Filon panels (:func:`~fourtrack.runtime.sleepers.quadrature.integrate_oscillating`) on
+    ``|k| <= K``, tolerance ``epsrel`` of ``|M(0)|`` at that frequency, with the cut tails
+    bounded (``M``'s, ``~ c / k^2`` and oscillating, by ``2 |f(K)| / |xi|``; the ``S_n``'s,
+    decaying at least like ``1/k^2``, by ``K |f(K)|``) and added to ``error``.
     """
     Omega = np.atleast_1d(np.asarray(Omega, dtype=float))
     d = float(params[module.SPACING])
     xis, orders = np.asarray(xis, dtype=float), tuple(int(n) for n in orders)
     ncol = 1 + len(orders)
-    pairs = max(1000, min(200_000, int(resources.budget() / 4 // (15 * 16 * (40 + ncol)))))
+    # panels in chunks of about 32 MB of output: the temporaries of a few hundred MB each
+    # cost more in fresh pages than in arithmetic (measured 3.5x slower at 20,000 panels)
+    pairs = max(100, min(20_000, int(2 ** 25 // (15 * 16 * (8 + ncol)))))
 
     def smooth(index, k):
         out = _transfer_integrands(module, params, Omega[index], v, k, orders)
         out[..., 1:] *= -1
         return out
 
-    point = integrate_real_line(smooth, Omega.size, 2 * np.pi / d, epsrel=epsrel / 2,
-                                max_pairs=pairs)
-    values = np.zeros((Omega.size, xis.size, ncol), dtype=complex)
-    values[:, xis == 0] = point.values[:, None]
-    error, panels, converged = point.error.copy(), point.panels.copy(), point.converged.copy()
-    far = xis[xis != 0]
+    # the point's mean M(0) decays like 1/k^2: over the whole line (k = k_s tan theta), alone
+    point = integrate_real_line(
+        lambda index, k: _transfer_integrands(module, params, Omega[index], v, k, ()),
+        Omega.size, 2 * np.pi / d, epsrel=epsrel / 2, max_pairs=pairs * ncol)
+    scale = np.abs(point.values[:, 0])
+    # everything else on Filon panels in k (exact for xi = 0 too: the weights are then
+    # Kronrod's), tolerance measured against the point receptance
+    reach = (2 * max((abs(n) for n in orders), default=0) + 4) * 2 * np.pi / d
+    k_max = max(K_TAIL_BAYS * 2 * np.pi / d, 4 * reach)
+    fine = np.linspace(0, reach, int(round(1 * reach * d / (2 * np.pi))) + 1)
+    coarse = reach * 1.5 ** np.arange(1, int(np.ceil(np.log(k_max / reach) / np.log(1.5))) + 1)
+    half = np.concatenate([fine, coarse])
+    edges = np.concatenate([-half[:0:-1], half])
+    out = integrate_oscillating(smooth, Omega.size, xis, edges, epsrel=0.0,
+                                epsabs=epsrel / 2 * scale,
+                                max_pairs=max(50, pairs // (2 * xis.size + 1)))
+    values = out.values.reshape(Omega.size, xis.size, ncol)
+    values[:, xis == 0, 0] = point.values
+    # the cut tails: M's (~ c / k^2, oscillating) below 2 |f(K)| / |xi|; the S_n's decay at
+    # least like 1/k^2 (like 1/k^4 for a Timoshenko rail) and are below K |f(K)|
+    ends = np.abs(smooth(np.arange(Omega.size), np.tile([-k_max, k_max], (Omega.size, 1))))
+    far = np.abs(xis[xis != 0])
+    tail = k_max * np.max(ends[..., 1:], axis=(1, 2), initial=0.0)
     if far.size:
-        reach = (2 * max((abs(n) for n in orders), default=0) + 4) * 2 * np.pi / d
-        k_max = max(K_TAIL_BAYS * 2 * np.pi / d, 4 * reach)
-        fine = np.linspace(0, reach, int(round(4 * reach * d / (2 * np.pi))) + 1)
-        coarse = reach * 1.5 ** np.arange(1, int(np.ceil(np.log(k_max / reach) / np.log(1.5))) + 1)
-        half = np.concatenate([fine, coarse])
-        edges = np.concatenate([-half[:0:-1], half])
-        scale = np.max(np.abs(point.values), axis=1)
-        out = integrate_oscillating(smooth, Omega.size, far, edges, epsrel=0.0,
-                                    epsabs=epsrel / 2 * scale,
-                                    max_pairs=max(100, pairs // (2 * far.size + 1)))
-        values[:, xis != 0] = out.values.reshape(Omega.size, far.size, ncol)
-        ends = smooth(np.arange(Omega.size), np.array([[-edges[-1], edges[-1]]]).repeat(
-            Omega.size, axis=0))[..., 0]
-        tail = 2 * np.max(np.abs(ends), axis=1) / np.min(np.abs(far))
-        error = np.maximum(error, out.error + tail)
-        panels += out.panels
-        converged &= out.converged & (out.error + tail <= epsrel * scale)
+        tail = tail + 2 * np.max(ends[..., 0], axis=1) / far.min()
+    error = np.maximum(point.error, out.error + tail)
+    panels = point.panels + out.panels
+    converged = point.converged & out.converged & (out.error + tail <= epsrel * scale)
     return MovingResponse(values=values, error=error, panels=panels, converged=converged)

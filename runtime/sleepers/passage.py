@@ -152,12 +152,11 @@ def sleeper_passing(track: SleeperTrack, train: Train, v: float, f_max: float = 
 
 def estimate_seconds(Q: int, offsets: int) -> float:
     """Rough time (s) on the reference 2-core machine: every frequency and harmonic column is
-    integrated over panels that grow with the highest harmonic, so about ``Q^3``; the wheels'
-    offsets other than 0 share one set of integrands, each adding its oscillating weights
-    (measured at ``Q = 19``: one wheel 2.1 s, a bogie 6.5 s, a 16-wheel train with 63 offsets
-    70 s; a bogie at ``Q = 50`` 102 s)."""
-    far = max(0, offsets - 1)
-    return 2.1 * (Q / 19) ** 3 * (1 if far == 0 else 2.1 + 0.5 * far)
+    integrated over panels that grow with the highest harmonic, so about ``Q^2.7``; the
+    wheels' offsets other than 0 share one set of integrands, each adding its oscillating
+    weights (measured at ``Q = 19``: a bogie 2.6 s, a 16-wheel train with 63 offsets 26 s;
+    a bogie at ``Q = 50`` 34 s)."""
+    return 1.8 * (Q / 19) ** 2.7 * (1 + 0.21 * max(0, offsets - 1))
 
 
 def _solve(A, K, P, Q, order):

@@ -89,19 +89,17 @@ def _adaptive(evaluate, n, edges, span, epsrel, epsabs, rounds) -> Integral:
         if accepted is None:
             accepted = np.zeros((n, val.shape[1]), dtype=complex)
             error, panels = np.zeros(n), np.zeros(n, dtype=int)
-        pending = accepted.copy()
-        np.add.at(pending, idx, val)
-        pending_err = error.copy()
-        np.add.at(pending_err, idx, err)
+        pending = accepted + _sum_by(idx, val, n)
+        pending_err = error + _sum_by(idx, err, n)
         tol = np.maximum(epsrel * np.max(np.abs(pending), axis=1), epsabs)
         done = pending_err <= tol
         # the rest of an integrand's budget, shared among its panels by their length
         share = (tol - error)[idx] * (hi - lo) / span
         last = round_ == rounds or 2 * np.count_nonzero(~(done[idx] | (err <= share))) > MAX_PANELS
         keep = done[idx] | (err <= share) | last
-        np.add.at(accepted, idx[keep], val[keep])
-        np.add.at(error, idx[keep], err[keep])
-        np.add.at(panels, idx[keep], 1)
+        accepted += _sum_by(idx[keep], val[keep], n)
+        error += _sum_by(idx[keep], err[keep], n)
+        panels += _sum_by(idx[keep], np.ones(np.count_nonzero(keep), dtype=int), n)
         if keep.all():
             break
         split = ~keep
@@ -111,6 +109,16 @@ def _adaptive(evaluate, n, edges, span, epsrel, epsabs, rounds) -> Integral:
         hi = np.column_stack([mid, hi[split]]).ravel()
     tol = np.maximum(epsrel * np.max(np.abs(accepted), axis=1), epsabs)
     return Integral(values=accepted, error=error, panels=panels, converged=error <= tol)
+
+
+def _sum_by(idx: np.ndarray, val: np.ndarray, n: int) -> np.ndarray:
+    """``out[i] = sum of val[idx == i]`` for ``idx`` sorted (the panels stay ordered by their
+    integrand through every bisection): segment sums, far faster than ``np.add.at``."""
+    out = np.zeros((n,) + val.shape[1:], dtype=val.dtype)
+    if idx.size:
+        starts = np.flatnonzero(np.concatenate([[True], idx[1:] != idx[:-1]]))
+        out[idx[starts]] = np.add.reduceat(val, starts, axis=0)
+    return out
 
 
 def _panels(fun, idx, lo, hi, k_scale, max_pairs, linear):
@@ -125,8 +133,8 @@ def _panels(fun, idx, lo, hi, k_scale, max_pairs, linear):
             k = k_scale * np.tan(theta)
             jac = k_scale / np.cos(theta) ** 2 * half[:, None]
         f = fun(idx[s:s + max_pairs], k) * jac[..., None]
-        kron = np.einsum("pkc,k->pc", f, W15)
-        gauss = np.einsum("pkc,k->pc", f, W7)
+        kron = (W15 @ f)                  # (p, c): BLAS, several times einsum's speed
+        gauss = (W7 @ f)
         vals.append(kron)
         errs.append(np.max(np.abs(kron - gauss), axis=1))
     return np.concatenate(vals), np.concatenate(errs)
@@ -140,6 +148,8 @@ def _filon_matrix(nodes: np.ndarray) -> np.ndarray:
 
 
 _C15, _C7 = _filon_matrix(X15), _filon_matrix(X15[1::2])
+#: Picks the 7 Gauss nodes out of the 15 Kronrod nodes.
+_S7 = np.eye(15)[1::2]
 
 
 def filon_weights(omega: np.ndarray, C: np.ndarray) -> np.ndarray:
@@ -166,8 +176,10 @@ def integrate_oscillating(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], n
     nodes, for the error estimate) and the oscillating factor integrated exactly against the
     interpolant (:func:`filon_weights`), so the panels follow the smoothness of ``f``, not
     the oscillation ``exp(i k xi)``: a wheel 20 m away costs no more than one at 2 m.  The
-    estimate is ``max |K15 - G7|`` over the ``xi`` and outputs; ``epsabs`` (per integrand)
-    lets the caller measure the tolerance against a larger integral than these.
+    estimate is ``|K15 - G7|`` of the two Filon rules, the largest over the ``xi`` and the
+    outputs (conservative: the Kronrod value is used; tested against brute-force panels).
+    ``epsabs`` (per integrand) lets the caller measure the tolerance against a larger
+    integral than these.
     """
     xis = np.asarray(xis, dtype=float)
     resources.check("the oscillating wavenumber quadrature",
@@ -182,13 +194,26 @@ def integrate_oscillating(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], n
             a, b = lo[s:s + max_pairs], hi[s:s + max_pairs]
             mid, half = (a + b) / 2, (b - a) / 2
             f = fun(idx[s:s + max_pairs], mid[:, None] + half[:, None] * X15[None, :])
-            omega = half[:, None] * xis[None, :]
-            shift = half[:, None] * np.exp(1j * mid[:, None] * xis[None, :])
-            kron = np.einsum("pxj,pjc->pxc", filon_weights(omega, _C15) * shift[..., None], f)
-            gauss = np.einsum("pxj,pjc->pxc", filon_weights(omega, _C7) * shift[..., None],
-                              f[:, 1::2])
-            vals.append(kron.reshape(kron.shape[0], -1))
-            errs.append(np.max(np.abs(kron - gauss), axis=(1, 2)))
+            shift = (half[:, None] * np.exp(1j * mid[:, None] * xis[None, :]))[..., None]
+            kron = np.empty((a.size, xis.size, f.shape[-1]), dtype=complex)
+            # the panels' widths are the first grid's halved: a few distinct ones, each with
+            # its weights (x, 15) and one BLAS product for all its panels
+            widths, which = np.unique(half, return_inverse=True)
+            err = np.empty(a.size)
+            c = f.shape[-1]
+            for u, width in enumerate(widths):
+                sel = np.flatnonzero(which == u)
+                fs = np.moveaxis(f[sel], 1, 0).reshape(15, -1)            # (15, p c)
+                # Kronrod and Gauss weights stacked: one product gives both rules
+                both = np.concatenate([filon_weights(width * xis, _C15),
+                                       filon_weights(width * xis, _C7) @ _S7])
+                rules = (both @ fs).reshape(2, xis.size, sel.size, c)
+                k15 = np.moveaxis(rules[0], 0, 1) * shift[sel]
+                diff = np.moveaxis(rules[1], 0, 1) * shift[sel] - k15
+                kron[sel] = k15
+                err[sel] = np.sqrt(np.max(diff.real**2 + diff.imag**2, axis=(1, 2)))
+            vals.append(kron.reshape(a.size, -1))
+            errs.append(err)
         return np.concatenate(vals), np.concatenate(errs)
 
     return _adaptive(evaluate, n, np.asarray(edges, dtype=float), edges[-1] - edges[0],
