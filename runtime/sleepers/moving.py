@@ -59,6 +59,12 @@ class MovingResponse:
     converged: np.ndarray
 
 
+def _chunk_pairs(columns: int) -> int:
+    """Panels per integrand call: about 32 MB of temporaries.  Larger calls cost more in
+    fresh pages than in arithmetic (measured 3.5x slower at 20,000 panels of 77 columns)."""
+    return max(100, min(20_000, int(2 ** 25 // (15 * 16 * (8 + columns)))))
+
+
 def _integrands(module, params, Omega, v, k, x0s, sidebands, xis, relative=False):
     """Per ``(Omega, k)`` (both per row): the columns ``W_n`` (``n`` in ``sidebands``, load
     at ``x0s[0]``), then the deflection at every ``(x0, xi)`` pair; with ``relative`` the
@@ -68,25 +74,27 @@ def _integrands(module, params, Omega, v, k, x0s, sidebands, xis, relative=False
     tiny = 1e-9 * max(1.0, float(np.max(np.abs(Omega), initial=0.0))) + 1e-9
     omega = np.where(np.abs(omega) < tiny, tiny, omega)  # the free rail is singular at 0
     w = rail_waves(module, params, omega)
-    N, D, Ks = w.N, w.D, w.K_s
+    N, D, Ks = [_real_if_exact(c) for c in w.N], [_real_if_exact(c) for c in w.D], w.K_s
     H = rail_receptance(N, D, k)
     regular = 1 + Ks * w.lattice_hat_regular(k)     # 1 + K_s (G_hat - H / d)
-    common = Ks * H / (regular + Ks * H / d)       # K_s H / (1 + K_s G_hat)
-    mean = H * regular / (regular + Ks * H / d) / (2 * np.pi)
-    cols = []
-    for n in sidebands:
+    inverse = 1 / (regular + Ks * H / d)           # 1 / (1 + K_s G_hat)
+    out = np.empty(k.shape + (len(sidebands) + len(x0s) * len(xis),), dtype=complex)
+    for j, n in enumerate(sidebands):
         if n == 0:
-            cols.append(mean)
+            out[..., j] = H * regular * inverse / (2 * np.pi)
         else:
             Hn = rail_receptance(N, D, k + 2 * np.pi * n / d)
-            cols.append(-np.exp(2j * np.pi * n * x0s[0] / d) / (2 * np.pi * d) * common * Hn)
+            out[..., j] = (-np.exp(2j * np.pi * n * x0s[0] / d) / (2 * np.pi * d)
+                           * Ks * H * inverse * Hn)
+    j = len(sidebands)
     for x0 in x0s:
         for xi in xis:
             phase = np.exp(1j * k * xi) - (1 if relative else 0)
             lat = w.lattice_regular(k, x0 + xi)
-            cols.append((H * phase * regular - Ks * H * np.exp(-1j * k * x0) * lat)
-                        / (regular + Ks * H / d) / (2 * np.pi))
-    return np.stack(cols, axis=-1)
+            out[..., j] = (H * phase * regular - Ks * H * np.exp(-1j * k * x0) * lat) \
+                * inverse / (2 * np.pi)
+            j += 1
+    return out
 
 
 def moving_response(module: ModuleType, params: Mapping[str, float], Omega: np.ndarray,
@@ -107,8 +115,7 @@ def moving_response(module: ModuleType, params: Mapping[str, float], Omega: np.n
     d = float(params[module.SPACING])
     sidebands, positions = tuple(sidebands), [(x0, xi) for x0 in x0s for xi in xis]
     n_out = len(sidebands) + len(positions)
-    # about 40 complex temporaries per node and output column; 2e5 panels of 15 nodes a call
-    pairs = max(1000, min(200_000, int(resources.budget() / 4 // (15 * 16 * (40 + n_out)))))
+    pairs = _chunk_pairs(n_out)
     heads = tuple(sorted(set(sidebands) | ({0} if positions else set())))
 
     def harmonics(index, k):
@@ -197,9 +204,7 @@ def harmonic_transfer(module: ModuleType, params: Mapping[str, float], Omega: np
     d = float(params[module.SPACING])
     xis, orders = np.asarray(xis, dtype=float), tuple(int(n) for n in orders)
     ncol = 1 + len(orders)
-    # panels in chunks of about 32 MB of output: the temporaries of a few hundred MB each
-    # cost more in fresh pages than in arithmetic (measured 3.5x slower at 20,000 panels)
-    pairs = max(100, min(20_000, int(2 ** 25 // (15 * 16 * (8 + ncol)))))
+    pairs = _chunk_pairs(ncol)
 
     def smooth(index, k):
         out = _transfer_integrands(module, params, Omega[index], v, k, orders)
