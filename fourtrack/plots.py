@@ -238,6 +238,15 @@ def sleeper_passing_figure(result: dict, path: Path) -> Path:
     for v, f, amp in zip(result["speed_m_s"], result["frequency_hz"], amps, strict=True):
         markers = ax_f.semilogy(f, amp, "o", ms=4, label=f"v = {v:g} m/s (harmonics m v/d)")
         ax_f.vlines(f, floor, amp, colors=markers[0].get_color(), lw=0.8)
+    for s, v in enumerate(result["speed_m_s"] if "irregularity_frequency_hz" in result else ()):
+        # the corrugation's forces at f_r + m v / d (two-sided orders, positive frequencies)
+        f = result["irregularity_frequency_hz"][s] + np.asarray(
+            result["irregularity_order"][s]) * v / d
+        amp = np.abs(np.asarray(result["irregularity_force_real_n"][s][0])
+                     + 1j * np.asarray(result["irregularity_force_imag_n"][s][0]))
+        pos = (f > 0) & (amp > floor)
+        ax_f.semilogy(f[pos], amp[pos], "x", ms=6,
+                      label=f"v = {v:g} m/s: corrugation, f_r + m v/d")
     ax_f.set_ylim(bottom=floor)
     ax_f.set_xlabel("frequency (Hz)")
     ax_f.set_ylabel("leading wheel's force\namplitude (N)")

@@ -209,9 +209,11 @@ class BogieOnFiniteRail(MovingFiniteRail):
         return M, C, K
 
     def passage(self, q: dict, v: float, x_start: float, bays: int, sub: int = 16,
-                g: float = 9.81):
+                g: float = 9.81, irregularity=None):
         """Contact forces ``(t, N (steps, 2))`` from the static state with wheel 1 at
-        ``x_start`` (m) for ``bays`` bays; ``t = 0`` when wheel 1 is at ``x = 0``."""
+        ``x_start`` (m) for ``bays`` bays; ``t = 0`` when wheel 1 is at ``x = 0``.
+        ``irregularity(x)``: the rail's depression (m) under a wheel at ``x``."""
+        dw = (lambda x: 0.0 * x) if irregularity is None else irregularity
         from scipy.sparse.linalg import splu
 
         Mv, Cv, Kv = self.vehicle_matrices(q)
@@ -230,6 +232,7 @@ class BogieOnFiniteRail(MovingFiniteRail):
         loads = [self._load(x_start - li) for li in l]
         u = splu(self.Ks.tocsc()).solve(loads[0] * P[0] + loads[1] * P[1])
         rail_at = np.array([f @ u for f in loads])
+        rail_at = rail_at + dw(x_start - l)
         y = np.linalg.solve(Kv + E @ np.diag(kH) @ E.T, weight + E @ (kH * rail_at))
         uv, ua = np.zeros(self.n), np.zeros(self.n)
         yv, ya = np.zeros(5), np.zeros(5)
@@ -244,9 +247,9 @@ class BogieOnFiniteRail(MovingFiniteRail):
             Phi = np.column_stack([solve(f) for f in loads])       # rail per unit force
             F = np.array(loads)                                    # (2, n)
             y0 = Sv_inv @ Rv
-            # N = kH (E^T y - F u), y = y0 - Sv_inv E N, u = u0 + Phi N
+            # N = kH (E^T y - F u - dw), y = y0 - Sv_inv E N, u = u0 + Phi N
             Amat = np.diag(1 / kH) + E.T @ Sv_inv @ E + F @ Phi
-            N = np.linalg.solve(Amat, E.T @ y0 - F @ u0)
+            N = np.linalg.solve(Amat, E.T @ y0 - F @ u0 - dw(x - l))
             new_u, new_y = u0 + Phi @ N, y0 - Sv_inv @ E @ N
             ua = 4 * (new_u - u) / dt**2 - 4 * uv / dt - ua
             uv = 2 * (new_u - u) / dt - uv

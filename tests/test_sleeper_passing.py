@@ -20,6 +20,7 @@ import pytest
 from fe_rail import BogieOnFiniteRail
 
 from fourtrack.runtime import checks
+from fourtrack.runtime.excitation.irregularity import Harmonic
 from fourtrack.runtime.sleepers.moving import _transfer_integrands, harmonic_transfer
 from fourtrack.runtime.sleepers.passage import sleeper_passing
 from fourtrack.runtime.sleepers.track import SleeperTrack
@@ -91,36 +92,46 @@ def test_negative_frequencies_are_the_conjugates():
     np.testing.assert_allclose(neg[:, 1:], np.conj(pos[:, :0:-1]), rtol=0, atol=1e-15)
 
 
-def _harmonics_with_trend(t, N, period, orders):
-    """Least squares over whole bays: a quadratic trend (the slow start transient) and the
-    harmonics ``orders`` of ``1 / period``: their complex amplitudes ``c_m``."""
-    Od = 2 * np.pi / period
+def _fit(t, N, frequencies):
+    """Least squares over the last bays: a quadratic trend (the slow start transient) and a
+    cosine and sine at each of ``frequencies`` (Hz): the complex amplitudes ``c`` of
+    ``Re(c exp(i 2 pi f t))`` and the mean."""
+    w = 2 * np.pi * np.asarray(frequencies)
     tc = (t - t.mean()) / np.ptp(t)
-    X = np.column_stack([np.ones_like(t), tc, tc**2] + [np.cos(m * Od * t) for m in orders]
-                        + [np.sin(m * Od * t) for m in orders])
+    X = np.column_stack([np.ones_like(t), tc, tc**2, np.cos(np.outer(t, w)),
+                         np.sin(np.outer(t, w))])
     coef = np.linalg.lstsq(X, N, rcond=None)[0]
-    n = len(orders)
-    return (coef[3:3 + n] - 1j * coef[3 + n:]) / 2, coef[0]
+    n = w.size
+    return coef[3:3 + n] - 1j * coef[3 + n:], coef[0]
 
 
 def test_bogie_on_sleepers_against_a_time_domain_finite_element_rail():
-    v, per_bay, sub, bays = 80.0, 24, 8, 16
-    q, p = dict(BOGIE.params), dict(TRACK.params)
-    fe = BogieOnFiniteRail(p, n_bays=60, per_bay=per_bay)
-    t, N = fe.passage(q, v, -bays / 2 * D, bays, sub=sub)
-    last = slice(-4 * per_bay * sub, None)                     # the last four bays
-    r = sleeper_passing(TRACK, Train([BOGIE]), v)
-    orders = np.arange(1, 11)                                  # to 1.3 kHz; the elements'
-    # crossing frequency v / h = 3.2 kHz excites the FE model's own harmonic 24
-    c, mean = _harmonics_with_trend(t[last], N[last], r.period, orders)
-    ref = r.force[np.searchsorted(r.orders, orders)]
-    # measured: 0.70 % and 0.89 % (0.41 % and 0.51 % with 48 elements a bay: the FE model
-    # converges to the Floquet solution)
-    rel = np.abs(c - ref).sum(axis=0) / np.abs(ref).sum(axis=0)
+    # a corrugation (0.13 m, 10 um) on the rail as well: the steady response holds the
+    # sleeper-passing harmonics m v / d and the corrugation's v / 0.13 m + m v / d
+    v, per_bay, sub, bays = 80.0, 24, 8, 20
+    irr = Harmonic(wavelength=0.13, amplitude=1e-5, phase=0.4)
+    fe = BogieOnFiniteRail(dict(TRACK.params), n_bays=60, per_bay=per_bay)
+    t, N = fe.passage(dict(BOGIE.params), v, -bays / 2 * D, bays, sub=sub,
+                      irregularity=irr.profile)
+    last = slice(-8 * per_bay * sub, None)                     # the last eight bays
+    r = sleeper_passing(TRACK, Train([BOGIE]), v, irregularity=irr)
+    Q, fd = r.orders.max(), v / D
+    # to 1.6 kHz; the elements' crossing frequency v / h = 3.2 kHz excites the FE model's
+    # own harmonic 24, left out of both
+    ms, mr = np.arange(1, 13), np.arange(-6, 7)
+    c, mean = _fit(t[last], N[last], np.concatenate([ms * fd, r.irregularity_frequency + mr * fd]))
+    sleeper, corrugation = c[:ms.size], c[ms.size:]
+    ref = 2 * r.force[Q + 1:Q + 13]                            # Re(c e^{i w t}): c = 2 N_m
+    ref_r = r.irregularity_force[Q - 6:Q + 7]
+    # measured: 0.68 % and 0.78 % for the first ten sleeper harmonics (0.4 and 0.5 % with
+    # 48 elements a bay: the FE model converges to the Floquet solution); the corrugation's
+    # m = -3 .. 3: 1.1 % and 1.5 %
+    rel = np.abs(sleeper[:10] - ref[:10]).sum(axis=0) / np.abs(ref[:10]).sum(axis=0)
     assert np.all(rel < 1.5e-2)
-    # the sleeper-passing harmonic itself is of kN (two-sided coefficients: the amplitude
-    # of the cosine is twice), far above the errors
-    assert np.all(np.abs(ref[0]) > 1e3)
+    rel_r = np.abs(corrugation[3:10] - ref_r[3:10]).sum(axis=0) / np.abs(ref_r[3:10]).sum(axis=0)
+    assert np.all(rel_r < 3e-2)
+    # the sleeper-passing harmonic is of kN, the corrugation's own frequency of several kN
+    assert np.all(np.abs(ref[0]) > 2e3) and np.all(np.abs(ref_r[6]) > 2e3)
     np.testing.assert_allclose(mean, r.static_load, rtol=5e-4)
 
 
@@ -171,6 +182,19 @@ def test_command_contract(tmp_path):
                                    out["static_load_n"], rtol=1e-12)
     assert out["wheel_position_m"] == [0.0, 2.5]
     assert (tmp_path / "out" / "sleeper_passing.png").is_file()
+    r = run_cli(*base, "--vehicle", "bogie_5dof_hertz", "--vehicle-parameters",
+                "bogie_5dof_hertz_paper", "--speeds", "80", "--f-max", "700",
+                "--wavelength", "0.13", "--amplitude", "1e-5", "--format", "json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    Q = int(np.ceil(700 * D / 80))
+    assert out["irregularity_frequency_hz"] == [pytest.approx(80 / 0.13)]
+    assert out["irregularity_order"] == [list(range(-Q, Q + 1))]
+    assert np.shape(out["irregularity_force_real_n"]) == (1, 2, 2 * Q + 1)
+    assert np.shape(out["contact_force_n"]) == (1, 2, 4 * 128)          # four bays
+    bad = run_cli(*base, "--vehicle", "bogie_5dof_hertz", "--vehicle-parameters",
+                  "bogie_5dof_hertz_paper", "--speeds", "80", "--wavelength", "0.13")
+    assert bad.returncode == 2 and "both --wavelength and --amplitude" in bad.stderr
     bad = run_cli(*base, "--vehicle", "bogie_5dof_hertz", "--train", "ice3_8car",
                   "--speeds", "80")
     assert bad.returncode == 2 and "not both" in bad.stderr

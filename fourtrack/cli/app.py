@@ -92,6 +92,11 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--speeds", required=True, help="comma-separated speeds > 0, m/s")
     sp.add_argument("--f-max", type=float, default=None,
                     help="highest harmonic kept, Hz (default 2500)")
+    sp.add_argument("--wavelength", type=float,
+                    help="a corrugation on the rail: its wavelength, m (with --amplitude)")
+    sp.add_argument("--amplitude", type=float, help="the corrugation's amplitude, m")
+    sp.add_argument("--phase", type=float, default=0.0,
+                    help="the corrugation's phase at x = 0, rad (default 0)")
     sp.add_argument("--format", choices=("table", "json"), default="table")
     sp.add_argument("--out", help="folder for JSON and PNG")
     sp.add_argument("--force", action="store_true", help="replace an earlier output in --out")

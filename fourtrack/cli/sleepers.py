@@ -108,6 +108,18 @@ def sleeper_passing(args: argparse.Namespace) -> int:
                              "name or a parameter file)")
         train = Train([Vehicle.from_catalog(args.vehicle, args.vehicle_parameters)])
         label = f"{args.vehicle} ({args.vehicle_parameters})"
+    irregularity = None
+    if (args.wavelength is None) != (args.amplitude is None):
+        raise InputError("a corrugation needs both --wavelength and --amplitude (m)")
+    if args.wavelength is not None:
+        from fourtrack.runtime.excitation.irregularity import Harmonic
+
+        if not (0.01 <= args.wavelength <= 100) or not (0 < abs(args.amplitude) <= 0.01):
+            raise InputError(f"--wavelength {args.wavelength:g} --amplitude {args.amplitude:g}: "
+                             "allowed a wavelength of 0.01 to 100 m and an amplitude of at "
+                             "most 0.01 m (the model is linear)")
+        irregularity = Harmonic(wavelength=args.wavelength, amplitude=args.amplitude,
+                                phase=args.phase)
     track = track_of(args, sleepers=True)
     if not isinstance(track, SleeperTrack):
         raise InputError(f"{args.track}: a continuous track has no sleeper passing (its rail "
@@ -115,7 +127,8 @@ def sleeper_passing(args: argparse.Namespace) -> int:
                          "use fourtrack run for passages on this track")
     with progress(len(speeds), "speeds", "speed") as bar:
         result = sleepers.sleeper_passing_json(track, train, speeds, args.f_max,
-                                               step=bar.step, train_label=label)
+                                               step=bar.step, train_label=label,
+                                               irregularity=irregularity)
     if args.out:
         from fourtrack import plots
         from fourtrack.study import results
@@ -126,7 +139,9 @@ def sleeper_passing(args: argparse.Namespace) -> int:
     if args.format == "json":
         print(json.dumps(result, allow_nan=False))
         return 0
-    print(f"steady contact forces on a smooth rail over sleepers ({track.module.NAME}, "
+    rail = ("a smooth rail" if irregularity is None else
+            f"a corrugated rail ({args.wavelength:g} m, {args.amplitude:g} m)")
+    print(f"steady contact forces on {rail} over sleepers ({track.module.NAME}, "
           f"d = {track.spacing:g} m), {label}")
     print(f"{'v (m/s)':>8} {'wheel':>5} {'min (kN)':>9} {'max (kN)':>9} {'static':>8} "
           f"{'truncation (N)':>15}")

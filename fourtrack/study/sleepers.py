@@ -121,18 +121,31 @@ def moving_load_json(track, speeds: Sequence[float], n_positions: int = 32,
 
 def sleeper_passing_json(track: SleeperTrack, train, speeds: Sequence[float],
                          f_max: float | None = None, samples: int = 128,
-                         step: Step | None = None, train_label: str = "") -> dict:
-    """The steady contact forces of ``train`` on the smooth rail of a rail on sleepers at each
-    speed (:func:`~fourtrack.runtime.sleepers.passage.sleeper_passing`): their harmonics of
-    the sleeper-passing frequency and their history over one bay, per speed and wheel."""
+                         step: Step | None = None, train_label: str = "",
+                         irregularity=None) -> dict:
+    """The steady contact forces of ``train`` on a rail on sleepers at each speed
+    (:func:`~fourtrack.runtime.sleepers.passage.sleeper_passing`): their harmonics of the
+    sleeper-passing frequency and their history over one bay (four with a harmonic
+    ``irregularity``, ``samples`` a bay), per speed and wheel."""
     from fourtrack.runtime.sleepers.passage import F_MAX, sleeper_passing
 
     keys = ("frequency_hz", "force_harmonic_real_n", "force_harmonic_imag_n", "time_s",
             "contact_force_n", "rail_deflection_m", "truncation_n", "quadrature_error_n")
+    if irregularity is not None:
+        keys += ("irregularity_frequency_hz", "irregularity_order",
+                 "irregularity_force_real_n", "irregularity_force_imag_n")
+    bays = 1 if irregularity is None else 4
     out: dict = {"speed_m_s": [float(v) for v in speeds], **{k: [] for k in keys}}
     for v in speeds:
-        r = sleeper_passing(track, train, float(v), F_MAX if f_max is None else f_max)
-        t, force, rail = r.history(samples)
+        r = sleeper_passing(track, train, float(v), F_MAX if f_max is None else f_max,
+                            irregularity=irregularity)
+        t, force, rail = r.history(samples * bays, bays * r.period)
+        if irregularity is not None:
+            # Re(A exp(i 2 pi (f_r + m v / d) t)) per wheel and m = -Q .. Q
+            out["irregularity_frequency_hz"].append(r.irregularity_frequency)
+            out["irregularity_order"].append(r.orders.tolist())
+            out["irregularity_force_real_n"].append(r.irregularity_force.real.T.tolist())
+            out["irregularity_force_imag_n"].append(r.irregularity_force.imag.T.tolist())
         pos = r.orders > 0
         out["frequency_hz"].append(r.frequency[pos].tolist())
         # one-sided amplitudes: N(t) = P + sum_m |2 N_m| cos(m Omega_d t + arg N_m)
@@ -149,10 +162,11 @@ def sleeper_passing_json(track: SleeperTrack, train, speeds: Sequence[float],
                wheel_position_m=train.wheel_positions.tolist(),
                static_load_n=train.static_wheel_loads().tolist(),
                f_max_hz=float(F_MAX if f_max is None else f_max),
-               note=("steady state on a smooth rail: periodic in d / v; harmonics above f_max "
-                     "left out (truncation_n bounds their effect); t = 0 with the leading "
-                     "wheel over a sleeper; forces positive downward on the rail, the mean "
-                     "is the static load"),
+               note=("steady state: on a smooth rail periodic in d / v (a harmonic "
+                     "irregularity adds forces at its frequency +- m v / d); harmonics above "
+                     "f_max left out (truncation_n bounds their effect); t = 0 with the "
+                     "leading wheel over a sleeper; forces positive downward on the rail, the "
+                     "mean is the static load"),
                track_model=track.module.NAME, track_parameters=track.parameters.label,
                train=train_label, parameters={"track": track.parameters.provenance()})
     return out

@@ -67,6 +67,11 @@ class SleeperPassing:
     rail: np.ndarray
     truncation: float
     quadrature_error: float
+    #: with a harmonic irregularity: its frequency ``v / wavelength`` (Hz) and the forces'
+    #: and rail's complex amplitudes at ``v / wavelength + m v / d`` (``Re(. exp(i .. t))``)
+    irregularity_frequency: float | None = None
+    irregularity_force: np.ndarray | None = None
+    irregularity_rail: np.ndarray | None = None
 
     @property
     def frequency(self) -> np.ndarray:
@@ -78,18 +83,30 @@ class SleeperPassing:
         """The time to pass one bay, ``d / v`` (s)."""
         return self.spacing / self.speed
 
-    def history(self, samples: int = 128) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def history(self, samples: int = 128, duration: float | None = None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(t, total contact force (samples, n_wheels) in N, rail under the wheels in m)``
-        over one bay, ``t`` from 0 (the leading wheel over a sleeper) to ``d / v``."""
-        t = np.arange(samples) / samples * self.period
+        from ``t = 0`` (the leading wheel over a sleeper) over ``duration`` (s; default one
+        bay, ``d / v``; with an irregularity the response is not periodic in the bay)."""
+        span = self.period if duration is None else float(duration)
+        t = np.arange(samples) / samples * span
         phase = np.exp(2j * np.pi * np.outer(t / self.period, self.orders))
-        return (t, self.static_load + (phase @ self.force).real, (phase @ self.rail).real)
+        force, rail = self.static_load + (phase @ self.force).real, (phase @ self.rail).real
+        if self.irregularity_force is not None:
+            beat = np.exp(2j * np.pi * self.irregularity_frequency * t)[:, None] * phase
+            force = force + (beat @ self.irregularity_force).real
+            rail = rail + (beat @ self.irregularity_rail).real
+        return t, force, rail
 
 
 def sleeper_passing(track: SleeperTrack, train: Train, v: float, f_max: float = F_MAX,
-                    epsrel: float = EPSREL_PASSAGE, g: float = 9.81) -> SleeperPassing:
-    """The steady contact forces of ``train`` at ``v`` (m/s) on the smooth rail of ``track``
-    (module docstring), harmonics up to ``f_max`` (Hz) of the sleeper-passing frequency."""
+                    epsrel: float = EPSREL_PASSAGE, g: float = 9.81,
+                    irregularity=None) -> SleeperPassing:
+    """The steady contact forces of ``train`` at ``v`` (m/s) on ``track`` (module docstring),
+    harmonics up to ``f_max`` (Hz) of the sleeper-passing frequency; on a smooth rail, or
+    with a harmonic ``irregularity`` (``Harmonic``: a corrugation, the rail's ``dw =
+    amplitude cos(2 pi x / wavelength + phase)``), whose response the sleepers modulate:
+    its forces lie at ``v / wavelength + m v / d``."""
     where = "sleeper_passing"
     if not isinstance(track, SleeperTrack):
         raise checks.InputValueError(f"{where}: track is a {type(track).__name__}; give a "
@@ -132,22 +149,54 @@ def sleeper_passing(track: SleeperTrack, train: Train, v: float, f_max: float = 
     values = np.concatenate([np.conj(np.concatenate([half[:0:-1, :, :1],
                                                      half[:0:-1, :, :0:-1]], axis=-1)), half])
     # A[q, n, i, j] = A_ij^(n)(q Omega_d), n = -2Q .. 2Q
-    T = values[:, where_xi.reshape(m, m)]                        # (2Q+1, m, m, 1 + 4Q)
-    A = np.zeros((2 * Q + 1, orders.size, m, m), dtype=complex)
+    A = _assemble(values[:, where_xi.reshape(m, m)], orders, l, d)
+    K = train.wheel_impedance(Omega)                             # (2Q+1, m, m)
+    dead = A[Q, 2 * Q + np.arange(-Q, Q + 1)] @ P               # (2Q+1, m): A^(m)(0) P
+    short = max(1, int(np.ceil(2 * Q / 3)))
+    # the wheels' mean loads are the static ones: harmonic 0 is not an unknown
+    force, through = _solve(A, K, dead, Q, Q, skip_zero=True)
+    coarse, _ = _solve(A, K, dead, Q, short, skip_zero=True)
+    truncation = float(np.sum(np.abs(force - coarse), axis=0).max())
+    scale = np.max(np.abs(half[:, offsets == 0]), axis=(1, 2))
+    rel = float(np.max(out.error / scale))
+    extra = {}
+    if irregularity is not None:
+        a = complex(irregularity.complex_amplitude)
+        kappa = 2 * np.pi / float(irregularity.wavelength)
+        Omega_r = kappa * v + Omega
+        out_r = harmonic_transfer(track.module, track.params, Omega_r, v, offsets,
+                                  orders[orders != 0], epsrel=epsrel)
+        A_r = _assemble(out_r.values[:, where_xi.reshape(m, m)], orders, l, d)
+        e = np.zeros((2 * Q + 1, m), dtype=complex)
+        e[Q] = a * np.exp(-1j * kappa * l)          # dw under wheel i: a exp(i kappa (v t - l_i))
+        K_r = train.wheel_impedance(Omega_r)
+        f_r, rail_r = _solve(A_r, K_r, e, Q, Q, skip_zero=False)
+        c_r, _ = _solve(A_r, K_r, e, Q, short, skip_zero=False)
+        truncation += float(np.sum(np.abs(f_r - c_r), axis=0).max())
+        rel = max(rel, float(np.max(out_r.error / np.max(np.abs(out_r.values[:, offsets == 0]),
+                                                         axis=(1, 2)))))
+        extra = dict(irregularity_frequency=kappa * v / (2 * np.pi), irregularity_force=f_r,
+                     irregularity_rail=rail_r)
+        force_size = float(np.sum(np.abs(force) + np.abs(f_r), axis=0).max())
+    else:
+        force_size = float(np.sum(np.abs(force), axis=0).max())
+    return SleeperPassing(
+        speed=float(v), spacing=d, positions=l, static_load=P, orders=np.arange(-Q, Q + 1),
+        force=force, rail=dead + through, truncation=truncation,
+        quadrature_error=rel * (force_size + float(np.abs(P).max())), **extra)
+
+
+def _assemble(T: np.ndarray, orders: np.ndarray, l: np.ndarray, d: float) -> np.ndarray:
+    """``A[q, n, i, j] = A_ij^(n)`` at the ``q``-th frequency from the transfer values ``T``
+    ``(q, i, j, 1 + len(orders != 0))``: ``M`` for ``n = 0``, else ``exp(-i 2 pi n l_i / d)
+    S_n``."""
+    m = l.size
+    A = np.zeros((T.shape[0], orders.size, m, m), dtype=complex)
     nz = orders != 0
     A[:, orders == 0] = T[..., 0][:, None]
     phase = np.exp(-2j * np.pi * orders[nz, None] * l[None, :] / d)      # (n, i)
     A[:, nz] = np.moveaxis(T[..., 1:], -1, 1) * phase[None, :, :, None]
-    K = train.wheel_impedance(Omega)                             # (2Q+1, m, m)
-    force, rail = _solve(A, K, P, Q, Q)
-    short = max(1, int(np.ceil(2 * Q / 3)))
-    coarse, _ = _solve(A, K, P, Q, short)
-    scale = np.max(np.abs(half[:, offsets == 0]), axis=(1, 2))
-    rel = float(np.max(out.error / scale))
-    return SleeperPassing(
-        speed=float(v), spacing=d, positions=l, static_load=P, orders=np.arange(-Q, Q + 1),
-        force=force, rail=rail, truncation=float(np.sum(np.abs(force - coarse), axis=0).max()),
-        quadrature_error=rel * float(np.sum(np.abs(force), axis=0).max() + np.abs(P).max()))
+    return A
 
 
 def estimate_seconds(Q: int, offsets: int) -> float:
@@ -159,22 +208,19 @@ def estimate_seconds(Q: int, offsets: int) -> float:
     return 1.8 * (Q / 19) ** 2.7 * (1 + 0.21 * max(0, offsets - 1))
 
 
-def _solve(A, K, P, Q, order):
-    """Forces and rail harmonics ``(2Q+1, m)`` keeping the harmonics ``|m| <= order``."""
-    m = P.size
-    keep = [q for q in range(-order, order + 1) if q != 0]
-    rows = np.array(keep) + Q                                   # index into -Q .. Q
-    n_idx = (np.array(keep)[:, None] - np.array(keep)[None, :]) + 2 * Q   # m - q -> orders
-    # w = A N + dead and N = -K* w: system[(a, i), (b, j)] = delta + sum_k A_ik^(m_a - q_b)(q_b)
-    # K*_kj(q_b)
-    Aab = A[rows[None, :], n_idx]                                # (a, b, m, m)
-    system = np.einsum("abik,bkj->aibj", Aab, K[rows]).reshape(len(keep) * m, -1)
-    system += np.eye(len(keep) * m)
-    dead = A[Q, 2 * Q + np.arange(-Q, Q + 1)] @ P               # (2Q+1, m): A^(m)(0) P
-    w = np.linalg.solve(system, dead[rows].reshape(-1)).reshape(len(keep), m)
+def _solve(A, K, e, Q, order, skip_zero):
+    """The harmonics ``|m| <= order`` (without ``m = 0`` if ``skip_zero``) of ``w = A N + e``,
+    ``N = -K* w``: the forces ``(2Q+1, m)`` and ``A N`` at every harmonic (the rail's part
+    that the forces cause)."""
+    m = e.shape[1]
+    keep = np.array([q for q in range(-order, order + 1) if q or not skip_zero])
+    rows = keep + Q                                              # index into -Q .. Q
+    # system[(a, i), (b, j)] = delta + sum_k A_ik^(m_a - q_b)(q_b) K*_kj(q_b)
+    Aab = A[rows[None, :], (keep[:, None] - keep[None, :]) + 2 * Q]          # (a, b, m, m)
+    system = np.einsum("abik,bkj->aibj", Aab, K[rows]).reshape(keep.size * m, -1)
+    system += np.eye(keep.size * m)
+    w = np.linalg.solve(system, e[rows].reshape(-1)).reshape(keep.size, m)
     force = np.zeros((2 * Q + 1, m), dtype=complex)
     force[rows] = -np.einsum("bij,bj->bi", K[rows], w)
-    # the rail: the dead load's harmonics and every force's
-    n_all = (np.arange(-Q, Q + 1)[:, None] - np.array(keep)[None, :]) + 2 * Q
-    rail = dead + np.einsum("abij,bj->ai", A[rows[None, :], n_all], force[rows])
-    return force, rail
+    n_all = (np.arange(-Q, Q + 1)[:, None] - keep[None, :]) + 2 * Q
+    return force, np.einsum("abij,bj->ai", A[rows[None, :], n_all], force[rows])
