@@ -140,7 +140,7 @@ def check_frequency_count(n: int, n_speeds: int) -> None:
 
 
 #: The commands that take a discretely supported track (a rail on sleepers).
-SLEEPER_COMMANDS = ("receptance", "moving-load", "dispersion", "decay")
+SLEEPER_COMMANDS = ("receptance", "moving-load", "sleeper-passing", "dispersion", "decay")
 
 
 def track_of(args: argparse.Namespace, sleepers: bool = False, ground: bool = False):

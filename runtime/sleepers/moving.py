@@ -37,7 +37,6 @@ from types import ModuleType
 
 import numpy as np
 
-from fourtrack.runtime import resources
 from fourtrack.runtime.sleepers.green import rail_receptance, rail_waves
 from fourtrack.runtime.sleepers.quadrature import integrate_oscillating, integrate_real_line
 

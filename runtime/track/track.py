@@ -31,8 +31,9 @@ class Track:
             raise ModelError(
                 f"{self.module.NAME}: a discretely supported track (a rail on sleepers); it is "
                 "computed by fourtrack.runtime.sleepers.track.SleeperTrack, which gives its "
-                "receptances and moving loads; passages, decay rates and fits take a "
-                "continuous track")
+                "receptances and moving loads, and a train's steady passage on a smooth or "
+                "corrugated rail by fourtrack.sleeper_passing (fourtrack sleeper-passing); "
+                "passages over other irregularities and fits take a continuous track")
 
     @classmethod
     def from_catalog(cls, model: str | Path, parameters: str | Path | dict,
