@@ -157,6 +157,11 @@ def test_refusals_name_the_value():
         sleeper_passing(TRACK, train, 1.0)
     with pytest.raises(checks.InputValueError, match="damper"):
         sleeper_passing(TRACK.undamped(), train, 80.0)
+    from fourtrack.runtime.excitation.irregularity import CosineDip
+
+    with pytest.raises(checks.InputValueError, match="only a harmonic irregularity"):
+        sleeper_passing(TRACK, train, 80.0, irregularity=CosineDip(start=0.0, length=2.0,
+                                                                    depth=1e-3))
 
 
 def run_cli(*args):

@@ -80,12 +80,18 @@ def build_parser() -> argparse.ArgumentParser:
     ml.add_argument("--force", action="store_true", help="replace an earlier output in --out")
     ml.set_defaults(func=sleepers.moving_load)
 
+    def track_options(p: argparse.ArgumentParser) -> None:
+        p.add_argument("track", help="catalog track, or a track declaration (.toml)")
+        p.add_argument("--parameters", required=True, help="preset name or parameter file")
+        p.add_argument("--override", action="append", metavar="NAME=VALUE",
+                       help="replace one parameter (SI units); repeatable")
+        p.add_argument("--format", choices=("table", "json"), default="table")
+        p.add_argument("--out", help="folder for JSON and PNG")
+        p.add_argument("--force", action="store_true", help="replace an earlier output")
+
     sp = sub.add_parser("sleeper-passing", help="steady contact forces of a train on a smooth "
-                        "rail over sleepers: the sleeper-passing harmonics (N)")
-    sp.add_argument("track", help="a rail on sleepers: catalog track or declaration (.toml)")
-    sp.add_argument("--parameters", required=True, help="preset name or parameter file")
-    sp.add_argument("--override", action="append", metavar="NAME=VALUE",
-                    help="replace one track parameter (SI units); repeatable")
+                        "or corrugated rail over sleepers: the sleeper-passing harmonics (N)")
+    track_options(sp)
     sp.add_argument("--train", help="train preset or train file (fourtrack list --trains)")
     sp.add_argument("--vehicle", help="one vehicle: catalog vehicle model or declaration")
     sp.add_argument("--vehicle-parameters", help="the vehicle's preset or parameter file")
@@ -97,19 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--amplitude", type=float, help="the corrugation's amplitude, m")
     sp.add_argument("--phase", type=float, default=0.0,
                     help="the corrugation's phase at x = 0, rad (default 0)")
-    sp.add_argument("--format", choices=("table", "json"), default="table")
-    sp.add_argument("--out", help="folder for JSON and PNG")
-    sp.add_argument("--force", action="store_true", help="replace an earlier output in --out")
     sp.set_defaults(func=sleepers.sleeper_passing)
-
-    def track_options(p: argparse.ArgumentParser) -> None:
-        p.add_argument("track", help="catalog track, or a track declaration (.toml)")
-        p.add_argument("--parameters", required=True, help="preset name or parameter file")
-        p.add_argument("--override", action="append", metavar="NAME=VALUE",
-                       help="replace one parameter (SI units); repeatable")
-        p.add_argument("--format", choices=("table", "json"), default="table")
-        p.add_argument("--out", help="folder for JSON and PNG")
-        p.add_argument("--force", action="store_true", help="replace an earlier output")
 
     d = sub.add_parser("decay", help="track decay rate per EN 15461, and the exact decay")
     track_options(d)

@@ -137,7 +137,15 @@ def sleeper_passing(track: SleeperTrack, train: Train, v: float, f_max: float = 
                     + 16.0 * (2 * Q * m) ** 2 * 3,
                     {"harmonics": str(Q), "wheels": str(m), "wheel offsets": str(offsets.size)},
                     "give a smaller f_max or fewer vehicles")
-    resources.check_time("the sleeper-passing harmonics", estimate_seconds(Q, offsets.size),
+    if irregularity is not None and not (hasattr(irregularity, "complex_amplitude")
+                                         and hasattr(irregularity, "wavelength")):
+        raise checks.InputValueError(
+            f"{where}: irregularity = {type(irregularity).__name__}: on a rail on sleepers only "
+            "a harmonic irregularity (Harmonic: a corrugation) is built; a dip or a profile "
+            "couples every frequency of a passage to its sleeper sidebands")
+    # a corrugation adds 2Q + 1 frequencies without the real track's symmetry: about 2x more
+    seconds = estimate_seconds(Q, offsets.size) * (1 if irregularity is None else 3)
+    resources.check_time("the sleeper-passing harmonics", seconds,
                          {"harmonics": str(Q), "wheel offsets": str(offsets.size)},
                          "give a smaller f_max (fewer harmonics) or fewer vehicles")
     Omega = np.arange(-Q, Q + 1) * 2 * np.pi * v / d
