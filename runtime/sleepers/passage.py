@@ -21,10 +21,12 @@ contacts (``N = -K* w``) and the contact point on the rail (``w = w_rail``), the
 
 The wheels' mean loads are their static loads (``N_i0 = 0``, as in the continuous model).
 Approximations, both reported: the harmonics above ``Q`` are left out (``Q`` from ``f_max``;
-the forces are solved again with ``2Q/3`` harmonics and their largest difference over the bay
-is :attr:`SleeperPassing.truncation`), and the wavenumber integrals carry their quadrature
-error (relative ``epsrel`` of the point receptance; :attr:`SleeperPassing.quadrature_error`
-is its effect on the forces, estimated through the solution's size).
+the forces are solved again with ``2Q/3`` harmonics; the sum of their harmonics' changes,
+the most any force can change over the bay, is :attr:`SleeperPassing.truncation`: an
+estimate, tested within 0.3-4x of the change to twice the harmonics), and the wavenumber
+integrals carry their quadrature error (relative ``epsrel`` of the point receptance;
+:attr:`SleeperPassing.quadrature_error` is its effect on the forces, estimated through the
+solution's size).
 """
 
 from __future__ import annotations
@@ -55,8 +57,8 @@ class SleeperPassing:
     Fourier coefficients (N, positive downward on the rail; ``m = 0`` is 0: the mean load is
     ``static_load``); ``rail`` the same for the rail under each wheel (m, the dead load's
     deflection included, ``m = 0`` its mean); ``t = 0`` when the leading wheel is over a
-    sleeper.  ``truncation`` and ``quadrature_error`` (N) bound the forces' error over the
-    bay (module docstring)."""
+    sleeper.  ``truncation`` and ``quadrature_error`` (N) estimate the forces' error over
+    the bay (module docstring): estimates, not bounds."""
 
     speed: float
     spacing: float
