@@ -161,6 +161,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "one per core; 0: no Dask, in this process)")
     engine.add_argument("--scheduler", metavar="ADDRESS",
                         help="run on an existing Dask scheduler (tcp://host:port)")
+    w.add_argument("--oversubscribe", action="store_true",
+                   help="allow more --workers than cores (at most 4 a core)")
     w.add_argument("--resume", action="store_true",
                    help="continue a store killed half-way: compute only the missing chunks")
     w.add_argument("--format", choices=("table", "json"), default="table")

@@ -21,11 +21,15 @@ def sweep(args: argparse.Namespace) -> int:
         raise InputError(f"--workers {args.workers}: give 0 (no Dask, in this process) or a "
                          "number of worker processes")
     cores = os.cpu_count() or 1
-    if args.workers is not None and args.scheduler is None and args.workers > 4 * cores:
-        raise InputError(f"--workers {args.workers}: at most {4 * cores} local worker "
-                         f"processes on this machine ({cores} cores, 4 a core); more only "
-                         "compete for the cores and the memory (give --scheduler ADDRESS for "
-                         "a cluster)")
+    if args.oversubscribe and args.workers is None:
+        raise InputError("--oversubscribe allows more --workers than cores; give --workers N")
+    limit = 4 * cores if args.oversubscribe else cores
+    if args.workers is not None and args.scheduler is None and args.workers > limit:
+        more = (f"; up to {4 * cores} with --oversubscribe" if not args.oversubscribe else
+                " with --oversubscribe")
+        raise InputError(f"--workers {args.workers}: at most {limit} local worker processes "
+                         f"on this machine ({cores} cores{more}): more only compete for the "
+                         "cores and the memory (give --scheduler ADDRESS for a cluster)")
     if args.resume and not args.out:
         raise InputError("--resume continues the store given by --out; give --out STORE")
     if args.out:

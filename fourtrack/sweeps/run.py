@@ -16,6 +16,7 @@ goes on; a task whose worker dies records its points as failed likewise.
 from __future__ import annotations
 
 import os
+import re
 import warnings
 from collections.abc import Callable
 from pathlib import Path
@@ -26,6 +27,47 @@ from fourtrack.sweeps import metrics as _metrics
 from fourtrack.sweeps.file import Sweep
 from fourtrack.sweeps.keys import SweepError
 from fourtrack.sweeps.store import SweepStore
+
+#: Seconds to reach a scheduler given by address before the sweep is refused.
+CONNECT_SECONDS = 5.0
+_ADDRESS = re.compile(r"(tcp|tls|ucx|ws|wss)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})")
+
+
+def check_scheduler_address(address: str) -> str:
+    """The address of a Dask scheduler, ``PROTOCOL://HOST:PORT``, checked before any
+    connection is tried (Dask itself spends 30-60 s on a malformed one before it fails)."""
+    m = _ADDRESS.fullmatch(address.strip())
+    if m is None or not 0 < int(m.group(3)) < 65536:
+        raise SweepError(f"--scheduler {address!r}: not a Dask scheduler address; give "
+                         "PROTOCOL://HOST:PORT with the protocol tcp, tls, ucx, ws or wss and a "
+                         "port 1-65535 (e.g. tcp://10.0.0.5:8786, as `dask scheduler` prints)")
+    return address.strip()
+
+
+def _connect(address: str):
+    """A client of the scheduler at ``address``, or a :class:`SweepError` within
+    :data:`CONNECT_SECONDS`: a bare connection (with Dask's handshake) is tried first, so
+    that no half-made client is left to time out again when it is collected."""
+    import asyncio
+
+    from dask.distributed import Client
+    from distributed.comm import connect
+
+    address = check_scheduler_address(address)
+
+    async def probe() -> None:
+        comm = await asyncio.wait_for(connect(address, timeout=CONNECT_SECONDS),
+                                      CONNECT_SECONDS + 1)
+        comm.abort()
+
+    try:
+        asyncio.run(probe())
+    except Exception as exc:   # nothing there (OSError, TimeoutError), or not Dask (garbage)
+        raise SweepError(f"--scheduler {address}: no Dask scheduler answered within "
+                         f"{CONNECT_SECONDS:g} s ({type(exc).__name__}); start one there "
+                         "(`dask scheduler`), check the address and the network, or run "
+                         "locally (--workers N)") from None
+    return Client(address, set_as_default=False, timeout=CONNECT_SECONDS)
 
 
 def compute(tables: list[dict], index: list[int], base_dir: str, names: tuple[str, ...],
@@ -122,7 +164,7 @@ def run(sweep: Sweep, store: SweepStore, workers: int | None = None,
     share = resources.budget() / n_workers
     cluster = None
     if scheduler:
-        client = Client(scheduler, set_as_default=False)
+        client = _connect(scheduler)
         memory_gb = None   # the remote workers' own budget
     else:
         import dask
@@ -207,6 +249,9 @@ def run_sweep(sweep: str | Path | Sweep, out: str | Path | None = None,
                         resources.BASELINE + 3 * 8.0 * sw.n_points * (per_point + 16),
                         {"points": f"{sw.n_points}", "values per point": f"{per_point}"},
                         "Use fewer points, fewer metrics, or lazy=True (read from the store).")
+    if scheduler:
+        # reached once before any store is made: a wrong address leaves nothing behind
+        _connect(scheduler).close()
     n_workers = workers if workers is not None else (os.cpu_count() or 1)
     batch = sw.batch or default_batch(sw.n_points, n_workers)
     if out is None:

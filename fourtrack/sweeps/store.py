@@ -33,6 +33,34 @@ MANIFEST = "fourtrack-sweep.json"
 _CHUNK = re.compile(r"^chunk-(\d{6})\.nc$")
 
 
+#: The largest manifest and chunk file a store is trusted to hold (bytes).
+_MAX_MANIFEST_BYTES = 1 << 20
+_MAX_CHUNK_BYTES = 1 << 30
+
+
+def _read_manifest(manifest: Path, sweep: Sweep) -> dict:
+    """The store's manifest, checked: a regular file of at most 1 MB holding a JSON object
+    whose ``batch`` is a whole number of points 1 .. ``n_points`` (a manifest cut or edited
+    by hand is refused, and the store left as it is)."""
+    store = manifest.parent
+    fix = ("the store cannot be resumed as it is; give a new --out folder (the chunks "
+           "computed there are left untouched)")
+    if not manifest.is_file() or manifest.stat().st_size > _MAX_MANIFEST_BYTES:
+        raise SweepError(f"--out {store}: {MANIFEST} is not a regular file of at most "
+                         f"{_MAX_MANIFEST_BYTES >> 20} MB; {fix}")
+    try:
+        info = json.loads(manifest.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise SweepError(f"--out {store}: {MANIFEST} is damaged (not JSON: {exc}); {fix}") \
+            from None
+    batch = info.get("batch") if isinstance(info, dict) else None
+    if not (isinstance(batch, int) and not isinstance(batch, bool)
+            and 1 <= batch <= max(sweep.n_points, 1)):
+        raise SweepError(f"--out {store}: {MANIFEST} is damaged (batch = {batch!r}; a store's "
+                         f"batch is a whole number of points 1 .. {sweep.n_points}); {fix}")
+    return info
+
+
 def default_batch(n_points: int, workers: int) -> int:
     """Points per task: about 16 tasks per worker (load balance, little lost on a kill), at
     most 64 points (a cheap point costs ~20 ms, so a task stays far above Dask's overhead)."""
@@ -57,14 +85,16 @@ class SweepStore:
             if not manifest.is_file():
                 raise SweepError(f"--out {self.path}: a non-empty folder that is not a sweep "
                                  "store; give a new or empty folder")
-            info = json.loads(manifest.read_text())
             if not resume:
                 raise SweepError(f"--out {self.path}: holds a sweep already; resume it with "
                                  "--resume, or give a new folder")
+            info = _read_manifest(manifest, sweep)
             if info.get("digest") != sweep.digest:
                 raise SweepError(f"--out {self.path}: holds a different sweep (another sweep "
                                  "file or base scenario); --resume continues only the same one")
-            self.batch = int(info["batch"])
+            self.batch = info["batch"]
+            (self.path / "chunks").mkdir(exist_ok=True)
+            self._set_aside_damaged()
         else:
             self.batch = batch
             (self.path / "chunks").mkdir(parents=True, exist_ok=True)
@@ -77,6 +107,30 @@ class SweepStore:
             os.replace(tmp, manifest)
         if sweep.keep == "histories":
             (self.path / "histories").mkdir(exist_ok=True)
+
+    def _set_aside_damaged(self) -> None:
+        """On resume: every chunk file that does not load, or does not hold its points, is
+        renamed ``*.damaged`` (kept, never deleted) and so computed again, with a warning."""
+        import warnings
+
+        damaged = []
+        for c in sorted(self.done()):
+            path = self.chunk_path(c)
+            try:
+                if not path.is_file() or path.stat().st_size > _MAX_CHUNK_BYTES:
+                    raise ValueError("not a regular file of a chunk's size")
+                with xr.load_dataset(path, engine="scipy") as ds:
+                    ok = (np.array_equal(ds.point.values, np.asarray(self.points(c)))
+                          and set(self.sweep.metrics) <= set(ds.data_vars))
+            except Exception:   # cut, empty or foreign: unreadable whatever the reason
+                ok = False
+            if not ok:
+                os.replace(path, path.with_name(path.name + ".damaged"))
+                damaged.append(path.name)
+        if damaged:
+            warnings.warn(f"--resume {self.path}: {len(damaged)} chunk file(s) damaged "
+                          f"({', '.join(damaged[:5])}{', ...' if len(damaged) > 5 else ''}): "
+                          "kept as *.damaged and computed again", stacklevel=3)
 
     @property
     def n_chunks(self) -> int:
