@@ -6,10 +6,13 @@ refuses, with :class:`ResourceError`, a study above the budget: the message says
 needed, what drives it and what to change.  Nothing has been allocated at that point.
 
 The budget is half the machine's physical memory unless ``FOURTRACK_MEMORY_GB`` (a number of
-GiB) says otherwise.  The estimates count the large arrays of each step (complex spectra,
-poles and residues, time histories, the sweep's working set) plus a fixed allowance for the
-interpreter and libraries; they are checked against measured peaks (within a factor of two,
-``tests/test_resources.py``).
+GiB) says otherwise, and never more than the process may have: what is left of its
+address-space limit (``ulimit -v``), half its cgroup's memory limit (a container's), and the
+limit of the Dask worker it runs in (:func:`memory_limits`).  The estimates count the large
+arrays of each step (complex spectra, poles and residues, time histories, the sweep's
+working set) plus a fixed allowance for the interpreter and libraries; they are checked
+against measured peaks (within a factor of two, ``tests/test_trains.py`` and
+``tests/test_ground_passage.py``).
 """
 
 from __future__ import annotations
@@ -78,14 +81,105 @@ def check_time(what: str, seconds: float, drivers: Mapping[str, str], advice: st
 
 
 def budget() -> float:
-    """The memory budget (bytes): ``FOURTRACK_MEMORY_GB`` GiB, or half the physical memory."""
+    """The memory budget (bytes): the smallest of :func:`memory_limits`."""
+    return min(memory_limits().values())
+
+
+def memory_limits() -> dict[str, float]:
+    """What bounds the memory this process may use (bytes), by name: ``FOURTRACK_MEMORY_GB``
+    GiB or else half the physical memory; and, where they are set, what is left of the
+    address-space limit (``ulimit -v``, less what the process has mapped already), half
+    the memory limit of the process's cgroup (a container's), and the limit of the Dask
+    worker the process runs in."""
     value = _positive_env("FOURTRACK_MEMORY_GB", "GiB")
     if value is not None:
-        return value * GIB
+        limits = {"FOURTRACK_MEMORY_GB": value * GIB}
+    else:
+        try:
+            limits = {"half the machine's memory":
+                      0.5 * os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")}
+        except (ValueError, OSError, AttributeError):   # not POSIX: assume a small machine
+            limits = {"a small machine's (memory unknown)": 4.0 * GIB}
+    address = _address_space_left()
+    if address is not None:
+        limits["the address space left under ulimit -v"] = address
+    cgroup = _cgroup_limit()
+    if cgroup is not None:
+        limits["half the cgroup's memory limit"] = 0.5 * cgroup
+    worker = _dask_worker_limit()
+    if worker is not None:
+        limits["the Dask worker's memory_limit"] = worker
+    return limits
+
+
+def _address_space_left() -> float | None:
     try:
-        return 0.5 * os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (ValueError, OSError, AttributeError):   # not POSIX: assume a small machine
-        return 4.0 * GIB
+        import resource
+
+        soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+        if soft == resource.RLIM_INFINITY or soft <= 0:
+            return None
+        mapped = 0.0
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmSize:"):
+                    mapped = float(line.split()[1]) * 1024
+        # numpy's temporaries come and go in the same space: a fifth kept free for them
+        return max(0.0, 0.8 * (soft - mapped))
+    except (ImportError, OSError, ValueError):
+        return None
+
+
+#: A cgroup limit this large means "no limit" (cgroup v1 writes ~2^63).
+_NO_CGROUP_LIMIT = 2.0 ** 60
+
+
+def _cgroup_limit(proc: str = "/proc/self/cgroup", root: str = "/sys/fs/cgroup"
+                  ) -> float | None:
+    """The memory limit of this process's cgroup (v2 ``memory.max``, v1
+    ``memory.limit_in_bytes``; ``proc`` and ``root`` where the kernel shows them), or None
+    when there is none or it cannot be read."""
+    try:
+        with open(proc) as f:
+            lines = f.read().splitlines()
+    except OSError:
+        return None
+    candidates = []
+    for line in lines:
+        parts = line.split(":", 2)
+        if len(parts) != 3:
+            continue
+        _, controllers, path = parts
+        path = path.lstrip("/")
+        if controllers == "":                                        # v2
+            candidates.append(os.path.join(root, path, "memory.max"))
+        elif "memory" in controllers.split(","):                     # v1
+            candidates += [os.path.join(root, "memory", path, "memory.limit_in_bytes"),
+                           os.path.join(root, "memory", "memory.limit_in_bytes")]
+    found = []
+    for name in candidates:
+        try:
+            with open(name) as f:
+                text = f.read().strip()
+        except OSError:
+            continue
+        if text.isdigit() and 0 < float(text) < _NO_CGROUP_LIMIT:
+            found.append(float(text))
+    return min(found) if found else None
+
+
+def _dask_worker_limit() -> float | None:
+    import sys
+
+    if "distributed" not in sys.modules:     # not in a Dask worker: nothing to ask
+        return None
+    try:
+        from distributed import get_worker
+
+        limit = get_worker().memory_manager.memory_limit
+    except (ValueError, AttributeError, ImportError):   # not in a worker, or another API
+        return None
+    return float(limit) if limit else None
 
 
 def threads() -> int:
@@ -123,13 +217,15 @@ def check(what: str, need: float, drivers: Mapping[str, str], advice: str) -> No
     ``drivers`` names the sizes behind the estimate (``{"frequencies": "1.2e6 (tolerance
     1e-9, window 40 s)"}``), ``advice`` what the user can change.
     """
-    limit = budget()
+    limits = memory_limits()
+    reason, limit = min(limits.items(), key=lambda item: item[1])
     if need > limit:
         sizes = "; ".join(f"{k} {v}" for k, v in drivers.items())
         raise ResourceError(
             f"{what} needs about {need / GIB:.3g} GiB, over the memory budget of "
-            f"{limit / GIB:.3g} GiB ({sizes}). {advice} (The budget is half the machine's "
-            "memory; set FOURTRACK_MEMORY_GB to change it.)")
+            f"{limit / GIB:.3g} GiB ({sizes}). {advice} (The budget is {reason}, the "
+            "smallest of the machine's memory, ulimit -v, the cgroup's and a Dask worker's "
+            "limits; FOURTRACK_MEMORY_GB replaces half the machine's memory.)")
 
 
 def passage_bytes(n_fft: int, n_out: int, m: int, n_layers: int, n_poles: int,
