@@ -89,3 +89,60 @@ def test_en15461_positions_and_validity():
     assert valid.any() and (~valid).any()
     np.testing.assert_allclose(interval_lengths(np.array([0.0, 1.0, 3.0, 4.0])),
                                [0.5, 1.5, 1.5, 0.5])
+
+
+def test_limits_from_a_users_file_fill_limit_and_passes(tmp_path):
+    """``--limits FILE``: each band's limit is the file's row of the same band (matched by
+    band number: 1000 * 10^(n/10)), ``passes`` is ``rate >= limit`` (here limits half and
+    twice the computed rates, alternately), ``null`` where the rate is not valid or the
+    file gives no limit; the source is carried into the JSON."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    track = Track.from_catalog("slab_track", "slab_track_paper")
+    d = decay_rate(track)
+    valid = np.isfinite(d.decay_rate_db_per_m)
+    bands = d.band_centre_hz[valid][:6]
+    factor = np.where(np.arange(bands.size) % 2 == 0, 0.5, 2.0)
+    limits = d.decay_rate_db_per_m[valid][:6] * factor
+    invalid = float(d.band_centre_hz[~valid][0])
+    rows = [f"{f:g},{float(lim)!r}" for f, lim in zip(bands, limits, strict=True)]
+    rows.append(f"{invalid:g},0.1")
+    path = tmp_path / "limits.csv"
+    path.write_text("# my own limits\n# source: a test's numbers, not ISO 3095\n"
+                    "band_centre_hz,limit_db_per_m\n" + "\n".join(rows) + "\n")
+    out = subprocess.run([sys.executable, "-m", "fourtrack.cli", "decay", "slab_track",
+                          "--parameters", "slab_track_paper", "--limits", str(path),
+                          "--format", "json"], capture_output=True, text=True, timeout=300,
+                         cwd=Path(__file__).resolve().parents[1])
+    assert out.returncode == 0, out.stderr
+    doc = json.loads(out.stdout)
+    assert doc["limits_source"] == "a test's numbers, not ISO 3095"
+    got = dict(zip(doc["band_centre_hz"], zip(doc["iso3095_limit_db_per_m"], doc["passes"],
+                                               strict=True), strict=True))
+    for f, lim, fac in zip(bands, limits, factor, strict=True):
+        assert got[f][0] == pytest.approx(lim, rel=1e-12)
+        assert got[f][1] is bool(fac < 1)
+    assert got[invalid] == (0.1, None)           # a limit, but no valid rate to compare
+    others = set(doc["band_centre_hz"]) - set(bands) - {invalid}
+    assert all(got[f] == (None, None) for f in others)
+
+
+@pytest.mark.parametrize("text, words", [
+    ("band_centre_hz,limit_db_per_m\n100,2\n", "no '# source: ...' line"),
+    ("# source:\nband_centre_hz,limit_db_per_m\n100,2\n", "no '# source: ...' line"),
+    ("# source: x\nband,limit\n100,2\n", "expected band_centre_hz,limit_db_per_m"),
+    ("# source: x\nband_centre_hz,limit_db_per_m\n100,-2\n", "limits must be > 0 dB/m"),
+    ("# source: x\nband_centre_hz,limit_db_per_m\n100,2\n101,2\n", "the same one-third-octave"),
+    ("# source: x\nband_centre_hz,limit_db_per_m\n107,2\n", "not a one-third-octave centre"),
+])
+def test_a_limits_file_without_source_or_off_the_band_grid_is_refused(tmp_path, text, words):
+    from fourtrack.runtime.checks import InputValueError
+    from fourtrack.study.track_at_rest import read_decay_limits
+
+    path = tmp_path / "limits.csv"
+    path.write_text(text)
+    with pytest.raises(InputValueError, match=words):
+        read_decay_limits(path)

@@ -248,3 +248,30 @@ def test_ground_vibration_refuses_what_it_does_not_compute_and_a_long_run(tmp_pa
                           "--format", "json"], capture_output=True, text=True, cwd=ROOT,
                          timeout=120, env=env)
     assert out.returncode == 2 and "FOURTRACK_MAX_MINUTES = 'soon'" in out.stderr, out.stderr
+
+
+@pytest.mark.parametrize("rows, words", [
+    ("100,3\n101,2.9\n200,1\n", "bands 100 and 101 Hz are the same one-third-octave band"),
+    ("100,3\n103,2.9\n200,1\n", "band 103 Hz is not a one-third-octave centre"),
+    ("100,3\n1000000,0.1\n", "band 1e+06 Hz is outside the one-third-octave bands 50 to 10000"),
+    ("20,3\n100,0.1\n", "band 20 Hz is outside"),
+])
+def test_decay_bands_off_the_one_third_octave_grid_are_refused_not_merged(tmp_path, rows, words):
+    from fourtrack.runtime.inverse.fitting import MeasurementError, read_decay_csv
+
+    path = tmp_path / "decay.csv"
+    path.write_text("band_centre_hz,decay_rate_db_per_m\n" + rows)
+    with pytest.raises(MeasurementError, match=words.replace("+", r"\+")):
+        read_decay_csv(path)
+
+
+def test_every_nominal_one_third_octave_centre_is_accepted(tmp_path):
+    from fourtrack.runtime.inverse.fitting import read_decay_csv
+
+    # IEC 61260's nominal centres, 50 Hz to 10 kHz, typed from the standard's rounding
+    nominal = [50, 63, 80, 100, 125, 160, 200, 250, 315, 400, 500, 630, 800, 1000, 1250, 1600,
+               2000, 2500, 3150, 4000, 5000, 6300, 8000, 10000]
+    path = tmp_path / "decay.csv"
+    path.write_text("band_centre_hz,decay_rate_db_per_m\n"
+                    + "".join(f"{f},1.0\n" for f in nominal))
+    assert read_decay_csv(path)[0].tolist() == nominal

@@ -110,6 +110,9 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--bay", type=float, default=0.6, help="sleeper bay, m (default 0.6)")
     d.add_argument("--position", type=float, metavar="X",
                    help="a rail on sleepers: excite X m past a sleeper (default 0)")
+    d.add_argument("--limits", metavar="FILE",
+                   help="CSV band_centre_hz,limit_db_per_m with a '# source:' line (e.g. "
+                        "ISO 3095's lower limits from your copy): fills the limit and passes")
     d.set_defaults(func=track_at_rest.decay)
 
     q = sub.add_parser("dispersion", help="free wavenumbers of the track at rest")

@@ -27,6 +27,7 @@ def decay(args: argparse.Namespace) -> int:
 
     out = output_folder(args.out, args.force)
     check_bay(args.bay)
+    limits = track_at_rest.read_decay_limits(args.limits) if args.limits else None
     track = track_of(args, sleepers=True)
     if hasattr(track, "spacing"):
         from fourtrack.runtime.sleepers.decay import decay_rate as sleeper_decay
@@ -42,23 +43,32 @@ def decay(args: argparse.Namespace) -> int:
                              f"sleeper bay applies to a rail on sleepers; {args.track} is "
                              "continuous")
         d = decay_rate(track, bay=args.bay)
-    doc = track_at_rest.decay_json(d, track, args.bay)
+    doc = track_at_rest.decay_json(d, track, args.bay, limits)
     if hasattr(track, "spacing"):
         doc["position_m"] = float(args.position or 0.0)
     staged(args, out, "decay", lambda stage: (
         (stage / "decay.json").write_text(json.dumps(doc, indent=1) + "\n"),
-        track_at_rest.decay_figure(d, stage / "decay.png", track.parameters.label)))
+        track_at_rest.decay_figure(d, stage / "decay.png", track.parameters.label, limits)))
     if args.format == "json":
         print(results.dumps(doc))
         return 0
-    print(f"{'band (Hz)':>10} {'EN 15461 (dB/m)':>16} {'exact (dB/m)':>13} {'far (dB)':>9}")
-    for fc, r, e, far in zip(d.band_centre_hz, d.decay_rate_db_per_m, d.exact_decay_db_per_m,
-                             d.far_level_db, strict=True):
+    print(f"{'band (Hz)':>10} {'EN 15461 (dB/m)':>16} {'exact (dB/m)':>13} {'far (dB)':>9}"
+          + (f" {'limit (dB/m)':>13} {'passes':>7}" if limits else ""))
+    for j, (fc, r, e, far) in enumerate(zip(d.band_centre_hz, d.decay_rate_db_per_m,
+                                            d.exact_decay_db_per_m, d.far_level_db,
+                                            strict=True)):
         shown = f"{r:16.3f}" if np.isfinite(r) else f"{'not valid':>16}"
-        print(f"{fc:10g} {shown} {e:13.3f} {far:9.1f}")
+        row = f"{fc:10g} {shown} {e:13.3f} {far:9.1f}"
+        if limits:
+            lim, ok = doc["iso3095_limit_db_per_m"][j], doc["passes"][j]
+            row += (f" {lim:13.3f}" if lim is not None else f" {'-':>13}") + \
+                f" {'-' if ok is None else ('yes' if ok else 'NO'):>7}"
+        print(row)
     print(f"positions 0 .. {d.positions_m[-1]:g} m (bay {args.bay:g} m); least decay they can "
           f"show {d.minimum_db_per_m:.3f} dB/m; 'not valid': the farthest response is less "
           "than 10 dB below the direct one")
+    if limits:
+        print(f"limits from {limits.path} (source: {limits.source})")
     return 0
 
 

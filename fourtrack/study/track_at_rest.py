@@ -7,6 +7,7 @@ their figures; the computations are in ``runtime/track/decay.py``, ``runtime/tra
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -22,10 +23,79 @@ def _nulled(values) -> list:
     return np.where(np.isnan(arr), None, arr).tolist()
 
 
-def decay_json(d: DecayRate, track, bay: float) -> dict:
+@dataclass(frozen=True)
+class DecayLimits:
+    """Lower limits of the decay rate per one-third-octave band (dB/m), from a user's file:
+    ``band_centre_hz``, ``limit_db_per_m`` and the ``source`` its ``# source:`` line names."""
+
+    band_centre_hz: np.ndarray
+    limit_db_per_m: np.ndarray
+    source: str
+    path: str
+
+    def at(self, bands_hz) -> np.ndarray:
+        """The limit of each band in ``bands_hz`` (NaN where the file gives none), matched by
+        band number, not by the exact number written."""
+        own = dict(zip(_band_numbers(self.band_centre_hz).tolist(), self.limit_db_per_m,
+                       strict=True))
+        return np.array([own.get(n, np.nan) for n in _band_numbers(bands_hz).tolist()])
+
+
+LIMITS_HEADER = ("band_centre_hz", "limit_db_per_m")
+
+
+def _band_numbers(f) -> np.ndarray:
+    return np.round(10 * np.log10(np.asarray(f, dtype=float) / 1000.0)).astype(int)
+
+
+def read_decay_limits(path: str | Path) -> DecayLimits:
+    """The decay-rate limits of a CSV file: header ``band_centre_hz,limit_db_per_m``, one
+    row per one-third-octave band, and a comment line ``# source: ...`` saying where the
+    numbers come from (for ISO 3095, the user's copy of the standard: its table is not
+    shipped).  Refused, naming the file: a missing source, bands off the one-third-octave
+    grid or given twice, limits that are not positive finite dB/m."""
+    from fourtrack.runtime.checks import InputValueError
+    from fourtrack.runtime.inputs import MAX_CSV_BYTES, read_text
+    from fourtrack.runtime.track.decay import check_band_centres
+
+    text = read_text(path, "decay-rate limits file", MAX_CSV_BYTES)
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    sources = [line.split(":", 1)[1].strip() for line in lines
+               if line.startswith("#") and line[1:].strip().lower().startswith("source:")]
+    if not sources or not sources[0]:
+        raise InputValueError(f"{path}: no '# source: ...' line: say where the limits come from "
+                              "(e.g. '# source: ISO 3095:2013, Table ..., my copy')")
+    rows = [line for line in lines if not line.startswith("#")]
+    if not rows or tuple(h.strip() for h in rows[0].split(",")) != LIMITS_HEADER:
+        raise InputValueError(f"{path}: header {rows[0] if rows else ''!r}: expected "
+                              f"{','.join(LIMITS_HEADER)}")
+    try:
+        data = np.array([[float(x) for x in line.split(",")] for line in rows[1:]])
+    except ValueError:
+        raise InputValueError(f"{path}: every row must be two numbers") from None
+    if data.ndim != 2 or data.shape[0] < 1 or data.shape[1] != 2:
+        raise InputValueError(f"{path}: give at least one row of two numbers")
+    f, limit = data[:, 0], data[:, 1]
+    if not (np.all(np.isfinite(data)) and np.all(f > 0) and np.all(np.diff(f) > 0)):
+        raise InputValueError(f"{path}: bands must be finite, > 0 Hz and increasing")
+    if not np.all(limit > 0):
+        raise InputValueError(f"{path}: limits must be > 0 dB/m (got "
+                              f"{float(limit[limit <= 0][0]):g})")
+    check_band_centres(f, str(path))
+    return DecayLimits(f, limit, sources[0], str(path))
+
+
+def decay_json(d: DecayRate, track, bay: float, limits: DecayLimits | None = None) -> dict:
     """Keys ``band_centre_hz``, ``decay_rate_db_per_m`` (``null`` where the validity rule
     fails), ``exact_decay_db_per_m``, ``far_level_db``, ``iso3095_limit_db_per_m`` and
-    ``passes`` (``null``: no limit table is shipped, see docs/reference/limits.md), positions."""
+    ``passes`` (``null`` without ``limits`` and in the bands they do not give, or where the
+    rate is not valid), ``limits_source`` and ``limits_file``, positions."""
+    if limits is None:
+        limit = np.full(d.band_centre_hz.size, np.nan)
+    else:
+        limit = limits.at(d.band_centre_hz)
+    rate = d.decay_rate_db_per_m
+    known = np.isfinite(limit) & np.isfinite(rate)
     return {
         "conventions": CONVENTIONS, "track": track.module.NAME,
         "track_parameters": track.parameters.label, "bay_m": bay,
@@ -35,8 +105,11 @@ def decay_json(d: DecayRate, track, bay: float) -> dict:
         "exact_decay_db_per_m": d.exact_decay_db_per_m.tolist(),
         "far_level_db": d.far_level_db.tolist(),
         "minimum_db_per_m": d.minimum_db_per_m,
-        "iso3095_limit_db_per_m": [None] * d.band_centre_hz.size,
-        "passes": [None] * d.band_centre_hz.size,
+        "iso3095_limit_db_per_m": _nulled(limit),
+        "passes": [bool(r >= lim) if k else None for r, lim, k in zip(rate, limit, known,
+                                                                         strict=True)],
+        "limits_source": limits.source if limits else None,
+        "limits_file": limits.path if limits else None,
     }
 
 
@@ -65,7 +138,8 @@ def fit_json(fit: FitResult, track) -> dict:
     }
 
 
-def decay_figure(d: DecayRate, path: Path, title: str = "") -> Path:
+def decay_figure(d: DecayRate, path: Path, title: str = "",
+                 limits: DecayLimits | None = None) -> Path:
     from fourtrack.plots import plt
 
     fig, ax = plt.subplots(figsize=(7, 4.2))
@@ -73,6 +147,15 @@ def decay_figure(d: DecayRate, path: Path, title: str = "") -> Path:
                 label="least-decaying wave, 8.686 |Im k|")
     ax.semilogy(d.band_centre_hz, d.decay_rate_db_per_m, "o-", label="EN 15461 sum")
     ax.axhline(d.minimum_db_per_m, color="C3", ls=":", label="least the positions can show")
+    if limits is not None:
+        limit = limits.at(d.band_centre_hz)
+        source = limits.source if len(limits.source) <= 50 else limits.source[:47] + "..."
+        ax.semilogy(d.band_centre_hz, limit, "k--", drawstyle="steps-mid",
+                    label=f"lower limit ({source})")
+        fails = np.isfinite(limit) & (d.decay_rate_db_per_m < limit)
+        if fails.any():
+            ax.semilogy(d.band_centre_hz[fails], d.decay_rate_db_per_m[fails], "x", color="C3",
+                        ms=9, mew=2, label="below the limit")
     ax.set_xscale("log")
     return _decay_axes(fig, ax, path, title)
 

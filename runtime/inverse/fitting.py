@@ -27,6 +27,7 @@ import numpy as np
 
 from fourtrack.runtime import checks
 from fourtrack.runtime.inputs import MAX_CSV_BYTES, InputFileError, read_text
+from fourtrack.runtime.track.decay import check_band_centres
 from fourtrack.runtime.track.sensitivities import receptance_gradient
 from fourtrack.runtime.track.track import Track
 
@@ -211,6 +212,7 @@ def read_decay_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
         raise MeasurementError(f"{path}: bands must be finite, > 0 Hz and increasing")
     if np.any(rate <= 0):
         raise MeasurementError(f"{path}: decay rates must be > 0 dB/m")
+    check_band_centres(f, str(path), MeasurementError)
     return f, rate
 
 
@@ -224,6 +226,7 @@ def fit_decay(track: Track, band_hz, measured_db_per_m, free: Sequence[str], bay
 
     f = np.asarray(band_hz, dtype=float)
     meas = np.asarray(measured_db_per_m, dtype=float)
+    check_band_centres(f, "fit_decay: band_hz", MeasurementError)
 
     def residual(t):
         return np.log(decay_sum_gradient(t, (), bay=bay, bands_hz=f)[0] / meas)

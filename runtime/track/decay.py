@@ -55,6 +55,39 @@ def exact_band_centres(nominal: np.ndarray) -> np.ndarray:
     return 1000.0 * 2.0 ** (n / 3)
 
 
+#: The one-third-octave bands a measured decay rate may be given in (Hz), and how far a
+#: centre may lie from the exact base-2 one (nominal centres differ from it by < 1 %).
+BAND_RANGE_HZ = (50.0, 10_000.0)
+BAND_TOLERANCE = 0.015
+
+
+def check_band_centres(bands_hz, where: str, error=checks.InputValueError) -> None:
+    """Refuse (``error``) band centres that are not one-third-octave centres (within
+    1.5 % of ``1000 * 10^(n/10)``) in :data:`BAND_RANGE_HZ`, or two rows in one band: a
+    band is never merged into its neighbour (101 and 102 Hz are not the 100 Hz band twice)."""
+    f = np.asarray(bands_hz, dtype=float)
+    lo, hi = BAND_RANGE_HZ
+    outside = f[(f < lo / (1 + BAND_TOLERANCE)) | (f > hi * (1 + BAND_TOLERANCE))]
+    if outside.size:
+        raise error(f"{where}: band {outside[0]:g} Hz is outside the one-third-octave bands "
+                    f"{lo:g} to {hi:g} Hz that a decay rate is measured in")
+    # the nominal centres are the base-ten ones 1000 * 10^(n/10) rounded (160 for 158.5 Hz:
+    # within 1 %; the base-two centres are up to 1.6 % away from them)
+    n = np.round(10 * np.log10(f / 1000.0))
+    exact = 1000.0 * 10.0 ** (n / 10)
+    off = np.abs(f / exact - 1) > BAND_TOLERANCE
+    if off.any():
+        g = float(f[off][0])
+        raise error(f"{where}: band {g:g} Hz is not a one-third-octave centre (the nearest "
+                    f"is {float(exact[off][0]):.4g} Hz); give the bands' nominal centres "
+                    "(..., 80, 100, 125, 160, ... Hz)")
+    same = np.nonzero(np.diff(n) == 0)[0]
+    if same.size:
+        i = int(same[0])
+        raise error(f"{where}: bands {f[i]:g} and {f[i + 1]:g} Hz are the same one-third-octave "
+                    f"band ({float(exact[i]):.4g} Hz); give one rate per band")
+
+
 def interval_lengths(x: np.ndarray) -> np.ndarray:
     """``dx_n``: half the distance to each neighbour (m), half an interval at each end."""
     x = np.asarray(x, dtype=float)
