@@ -171,13 +171,14 @@ def _cgroup_limit(proc: str = "/proc/self/cgroup", root: str = "/sys/fs/cgroup"
 def _dask_worker_limit() -> float | None:
     import sys
 
-    if "distributed" not in sys.modules:     # not in a Dask worker: nothing to ask
+    # asked of the module already loaded, never imported: a Dask worker has loaded it, and
+    # the runtime does not depend on Dask
+    distributed = sys.modules.get("distributed")
+    if distributed is None:
         return None
     try:
-        from distributed import get_worker
-
-        limit = get_worker().memory_manager.memory_limit
-    except (ValueError, AttributeError, ImportError):   # not in a worker, or another API
+        limit = distributed.get_worker().memory_manager.memory_limit
+    except (ValueError, AttributeError):   # not in a worker, or another API
         return None
     return float(limit) if limit else None
 
