@@ -4,6 +4,8 @@ own material, and a thick layer tending to its own half-space."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 import sympy as sp
@@ -365,3 +367,69 @@ def test_moving_strip_load_on_a_half_space_against_lambs_solution():
             limit=400, epsrel=1e-9)[0] for a, c in zip(edges[:-1], edges[1:], strict=True))
             for xi in xis]) / np.pi
         assert np.max(np.abs(got - ref)) <= 0.01 * np.max(np.abs(ref)), v
+
+
+def test_thin_layer_stiffness_is_the_weak_form_on_linear_shape_functions():
+    """The thin layer's matrix, derived again here: Navier's weak form with fields ``exp(i
+    kappa x)``, the virtual field conjugated, displacements linear through the layer."""
+    from fourtrack.runtime.ground.layers import thin_layer_stiffness
+
+    z, h, k, w, rho = sp.symbols("z h kappa omega rho", positive=True)
+    lam, mu = sp.symbols("lambda mu")
+    q, d = sp.symbols("q0:4"), sp.symbols("d0:4")
+    N = (1 - z / h, z / h)
+    ux, uz = N[0] * q[0] + N[1] * q[2], N[0] * q[1] + N[1] * q[3]
+    vx, vz = N[0] * d[0] + N[1] * d[2], N[0] * d[1] + N[1] * d[3]
+    exx, ezz, gxz = sp.I * k * ux, sp.diff(uz, z), sp.diff(ux, z) + sp.I * k * uz
+    vxx, vzz, vgxz = -sp.I * k * vx, sp.diff(vz, z), sp.diff(vx, z) - sp.I * k * vz
+    work = sp.integrate(vxx * ((lam + 2 * mu) * exx + lam * ezz)
+                        + vzz * (lam * exx + (lam + 2 * mu) * ezz) + vgxz * mu * gxz
+                        - w ** 2 * rho * (vx * ux + vz * uz), (z, 0, h))
+    K = sp.Matrix(4, 4, lambda i, j: sp.diff(work, d[i], q[j]))
+    layer = SoilLayer(0.013, 35e6, 0.31, 1900.0, 0.04)
+    values = {h: layer.thickness, k: 0.7, w: 90.0, rho: layer.density,
+              lam: layer.lame_lambda * (1 + 0.08j), mu: layer.shear_modulus * (1 + 0.08j)}
+    ref = np.array(K.subs(values).evalf(), dtype=complex)
+    got = thin_layer_stiffness(layer, np.array([0.7]), np.array([90.0]), np.array([1.0]))[0]
+    np.testing.assert_allclose(got, ref, rtol=1e-13, atol=1e-13 * np.abs(ref).max())
+
+
+def test_thin_layer_against_the_exact_stiffness_and_a_split_layer():
+    """Where both can be computed the thin layer's stiffness is within ``0.2 (kappa h)^2``
+    of the exact one (error falling like ``(kappa h)^2``); a 2 m layer split into 0.1 mm
+    and the rest of the same material gives the same surface flexibility (1e-5), also at
+    ``kappa = 1e-6`` rad/m and the static limit, where the exact stiffness of the 0.1 mm
+    layer was singular (LinAlgError) before."""
+    from fourtrack.runtime.ground.layers import _exponential_stiffness, thin_layer_stiffness
+
+    layer = SoilLayer(0.01, 30e6, 0.35, 2000.0, 0.05)
+    errors = []
+    for kh in (1e-2, 1e-1):
+        k = np.array([kh / layer.thickness + 0j])
+        w = 0.3 * k.real * layer.shear_wave_speed
+        exact = _exponential_stiffness(layer, k, w, np.sign(w))
+        thin = thin_layer_stiffness(layer, k, w, np.sign(w))
+        errors.append(np.abs(thin - exact).max() / np.abs(exact).max())
+    assert errors[0] < 0.3 * 1e-4 and errors[1] < 0.3 * 1e-2
+    assert 50 < errors[1] / errors[0] < 200                 # (kappa h)^2: 100 per decade
+    soil = dict(youngs_modulus=30e6, poisson_ratio=0.35, density=2000.0, damping_ratio=0.05)
+    below = [SoilLayer(4.0, 40e6, 0.35, 2000.0, 0.05), SoilLayer(np.inf, 75e6, 0.4, 2000.0, 0.05)]
+    k = np.geomspace(1e-6, 1e3, 40)[:, None]
+    w = 2 * np.pi * np.array([0.0, 1.0, 10.0, 100.0, 600.0])
+    whole = surface_flexibility([SoilLayer(2.0, **soil), *below], k, w)
+    for h in (1e-4, 1e-3):
+        split = surface_flexibility([SoilLayer(h, **soil), SoilLayer(2.0 - h, **soil), *below],
+                                    k, w)
+        np.testing.assert_allclose(split, whole, rtol=1e-5)
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    (dict(youngs_modulus=1e300), "youngs_modulus = 1e+300 Pa is outside 100000 to 1e+12 Pa"),
+    (dict(density=1e6), "density = 1e+06 kg/m^3 is outside"),
+    (dict(thickness=1e-7), "thickness = 1e-07 m is outside 0.0001 to 100000 m"),
+])
+def test_soil_numbers_far_outside_any_soil_are_refused_with_the_reason(kwargs, words):
+    values = dict(thickness=2.0, youngs_modulus=30e6, poisson_ratio=0.35, density=2000.0,
+                  damping_ratio=0.05) | kwargs
+    with pytest.raises(InputValueError, match=re.escape(words)):
+        SoilLayer(**values)

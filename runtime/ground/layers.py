@@ -39,6 +39,12 @@ import numpy as np
 from fourtrack.generated.soil import psv_layer
 from fourtrack.runtime import checks
 
+#: What a soil layer's numbers may be (SI), and why: far outside, a number is a typing
+#: error (a modulus of 1e300 Pa), not a soil, and the solvers' scaling would fail on it.
+RANGES = (("youngs_modulus", (1e5, 1e12), "Pa", "peat is about 1e5 Pa, rock 1e11 Pa"),
+          ("density", (100.0, 2e4), "kg/m^3", "soils and rocks are 1000 to 3000 kg/m^3"))
+THICKNESS_RANGE = (1e-4, 1e5)
+
 
 @dataclass(frozen=True)
 class SoilLayer:
@@ -55,10 +61,14 @@ class SoilLayer:
 
     def __post_init__(self):
         where = "SoilLayer"
-        for name in ("youngs_modulus", "density"):
+        for name, (lo, hi), unit, why in RANGES:
             value = checks.real(where, name, getattr(self, name))
             if not (np.isfinite(value) and value > 0):
                 raise checks.InputValueError(f"{where}: {name} = {value!r} must be > 0")
+            if not lo <= value <= hi:
+                raise checks.InputValueError(
+                    f"{where}: {name} = {value:g} {unit} is outside {lo:g} to {hi:g} {unit} "
+                    f"({why})")
         nu = checks.real(where, "poisson_ratio", self.poisson_ratio)
         if not -1.0 < nu < 0.5:
             raise checks.InputValueError(f"{where}: poisson_ratio = {nu!r} must lie in "
@@ -71,6 +81,12 @@ class SoilLayer:
         if not h > 0:
             raise checks.InputValueError(f"{where}: thickness = {h!r} m must be > 0 (inf for "
                                          "the half-space)")
+        lo, hi = THICKNESS_RANGE
+        if np.isfinite(h) and not lo <= h <= hi:
+            raise checks.InputValueError(
+                f"{where}: thickness = {h:g} m is outside {lo:g} to {hi:g} m (thinner than "
+                "0.1 mm is not a soil layer: leave it out; deeper than 100 km, give it as the "
+                "half-space)")
 
     @property
     def shear_modulus(self) -> float:
@@ -133,12 +149,66 @@ def _fields(layer: SoilLayer, kappa: np.ndarray, omega: np.ndarray, z: float, de
     return np.stack(cols_u, axis=-1), np.stack(cols_t, axis=-1)
 
 
+def thin_layer_stiffness(layer: SoilLayer, kappa, omega, sign) -> np.ndarray:
+    """The stiffness (..., 4, 4) of a layer thin against the waves (``kappa h`` and ``omega h
+    / c_s`` small), from displacements linear through it: the weak form of Navier's
+    equations with fields ``exp(i kappa x)`` on linear shape functions (the thin-layer
+    element of Kausel; ``tests/test_ground.py`` derives it again with sympy)::
+
+        K = G / h + i kappa B / 2 + h (kappa^2 A - omega^2 rho M),
+
+    within ``0.2 (kappa h)^2`` of the exact stiffness's largest entry (measured; 2e-7 at
+    ``kappa h = 1e-3``, tested).  There the exact stiffness cannot be computed in double
+    precision: the waves' fields at the two faces become equal (``nu h -> 0``), and P and
+    SV become one wave (``nu_p -> nu_s``, the static limit), so the faces' matrix is
+    singular to rounding (a 0.1 mm layer at ``kappa = 1e-6`` rad/m: condition 1e26)."""
+    lam, mu = _moduli(layer, sign)
+    kappa = np.asarray(kappa)
+    h, rho = layer.thickness, layer.density
+    L = lam + 2 * mu
+    K = np.zeros(np.broadcast_shapes(kappa.shape, np.shape(omega), np.shape(lam))
+                 + (4, 4), complex)
+    ik = 0.5j * kappa
+    axial = h * (kappa ** 2 * L - omega ** 2 * rho)      # the x motion: in-plane stretch
+    shear = h * (kappa ** 2 * mu - omega ** 2 * rho)     # the z motion: shear across
+    for a, b in ((0, 2), (2, 0)):                        # top, bottom
+        K[..., a, a] = mu / h + axial / 3
+        K[..., a, b] = -mu / h + axial / 6
+        K[..., a + 1, a + 1] = L / h + shear / 3
+        K[..., a + 1, b + 1] = -L / h + shear / 6
+    K[..., 0, 1], K[..., 0, 3] = ik * (lam - mu), -ik * (lam + mu)
+    K[..., 1, 0], K[..., 1, 2] = -ik * (lam - mu), -ik * (lam + mu)
+    K[..., 2, 1], K[..., 2, 3] = ik * (lam + mu), -ik * (lam - mu)
+    K[..., 3, 0], K[..., 3, 2] = ik * (lam + mu), ik * (lam - mu)
+    return K
+
+
+#: Below this ``(kappa + |omega| / c_s) h`` a layer's stiffness is the thin layer's
+#: (:func:`thin_layer_stiffness`, relative error about ``0.2 THIN^2``).
+THIN = 1e-3
+
+
 def layer_stiffness(layer: SoilLayer, kappa, omega, sign=None) -> np.ndarray:
     """The layer's dynamic stiffness (..., 4, 4): forces on (top x, top z, bottom x, bottom
-    z) per displacements there (N/m^2 per m)."""
+    z) per displacements there (N/m^2 per m): ``K = F D^-1`` of the faces' forces and
+    displacements per wave amplitude, or where the layer is thin against the waves
+    (``(kappa + |omega| / c_s) h < THIN``) the thin layer's, which is then exact to
+    rounding and the former singular (:func:`thin_layer_stiffness`)."""
     kappa, omega = np.broadcast_arrays(np.asarray(kappa, complex), np.asarray(omega, complex))
-    U0, T0 = _fields(layer, kappa, omega.real, 0.0, sign=sign)
-    Uh, Th = _fields(layer, kappa, omega.real, layer.thickness, sign=sign)
+    sign = np.sign(omega.real) if sign is None else np.broadcast_to(sign, kappa.shape)
+    thin = (np.abs(kappa) + np.abs(omega) / layer.shear_wave_speed) * layer.thickness < THIN
+    if not thin.any():
+        return _exponential_stiffness(layer, kappa, omega.real, sign)
+    K = np.empty(kappa.shape + (4, 4), complex)
+    K[thin] = thin_layer_stiffness(layer, kappa[thin], omega.real[thin], sign[thin])
+    if (~thin).any():
+        K[~thin] = _exponential_stiffness(layer, kappa[~thin], omega.real[~thin], sign[~thin])
+    return K
+
+
+def _exponential_stiffness(layer, kappa, omega, sign):
+    U0, T0 = _fields(layer, kappa, omega, 0.0, sign=sign)
+    Uh, Th = _fields(layer, kappa, omega, layer.thickness, sign=sign)
     disp = np.concatenate([U0, Uh], axis=-2)
     force = np.concatenate([-T0, Th], axis=-2)
     return np.linalg.solve(disp.swapaxes(-1, -2), force.swapaxes(-1, -2)).swapaxes(-1, -2)

@@ -117,6 +117,9 @@ def _layer(table: object, where: str, half_space: bool) -> SoilLayer:
         raise SoilError(f"{where}: poisson_ratio = {nu_value!r} must lie between -1 and 0.5, "
                         "both excluded (soils: 0.2 to 0.49)")
     if stiff_key == "shear_wave_speed":
+        if not 10.0 <= stiff <= 1e4:
+            raise SoilError(f"{where}: shear_wave_speed = {stiff:g} m/s is outside 10 to 1e4 "
+                            "m/s (peat is about 30 m/s, rock 3000 m/s)")
         mu = rho * stiff ** 2
         if nu_key == "pressure_wave_speed":
             r = (stiff / nu_value) ** 2
