@@ -275,3 +275,29 @@ def test_every_nominal_one_third_octave_centre_is_accepted(tmp_path):
     path.write_text("band_centre_hz,decay_rate_db_per_m\n"
                     + "".join(f"{f},1.0\n" for f in nominal))
     assert read_decay_csv(path)[0].tolist() == nominal
+
+
+def _soil_of(n_layers: int) -> str:
+    layer = ("[[layers]]\nthickness = 1.0\nyoungs_modulus = 30.0e6\npoisson_ratio = 0.35\n"
+             "density = 2000.0\ndamping_ratio = 0.05\n")
+    return (layer * n_layers + "[half_space]\nyoungs_modulus = 75.0e6\npoisson_ratio = 0.4\n"
+            "density = 2000.0\ndamping_ratio = 0.05\n")
+
+
+def test_a_soil_of_many_layers_is_bounded_and_its_time_planned(tmp_path):
+    path = tmp_path / "deep_soil.toml"
+    path.write_text(_soil_of(51))
+    args = ("critical-speed", "ballasted_track_ground", "--parameters",
+            "ballasted_track_ground_mezher", "--soil", str(path), "--contact-width", "3")
+    out = run_cli(*args)
+    assert out.returncode == 2 and "51 layers; at most 50" in out.stderr, out.stderr
+    # 20 layers: the table's estimate (about 1.4 minutes here) against a limit of 0.1 minute,
+    # refused before the table is built
+    path.write_text(_soil_of(20))
+    env = {**os.environ, "FOURTRACK_MAX_MINUTES": "0.1"}
+    out = subprocess.run([sys.executable, "-m", "fourtrack.cli", *args], capture_output=True,
+                         text=True, cwd=ROOT, timeout=120, env=env)
+    assert out.returncode == 2, out.stderr
+    for w in ("the ground's flexibility table would take about", "soil layers: 20",
+              "Use fewer soil layers"):
+        assert w in out.stderr, (w, out.stderr)

@@ -30,6 +30,8 @@ from fourtrack.runtime.ground.stiffness import MIN_DAMPING
 from fourtrack.runtime.inputs import InputFileError, read_toml
 
 SOILS = Path(__file__).parent / "soils"
+#: The most layers a soil file may have above its half-space.
+MAX_LAYERS = 50
 _TOP = {"name", "description", "source", "layers", "half_space"}
 _LAYER = {"thickness", "youngs_modulus", "shear_wave_speed", "poisson_ratio",
           "pressure_wave_speed", "density", "damping_ratio", "loss_factor"}
@@ -158,6 +160,10 @@ def soil_from_dict(data: Mapping, where: str = "<dict>") -> SoilProfile:
     raw = data.get("layers", [])
     if not isinstance(raw, list):
         raise SoilError(f"{where}: layers must be an array of tables [[layers]]")
+    if len(raw) > MAX_LAYERS:
+        raise SoilError(f"{where}: {len(raw)} layers; at most {MAX_LAYERS} (the ground's cost "
+                        "grows with them: 20 layers take about 5x the time of 2); merge layers "
+                        "of like stiffness")
     layers = [_layer(t, f"{where}: layers[{i}]", False) for i, t in enumerate(raw)]
     layers.append(_layer(data["half_space"], f"{where}: [half_space]", True))
     return SoilProfile(name=str(data.get("name", Path(where).stem)),

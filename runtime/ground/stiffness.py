@@ -111,6 +111,14 @@ def _wave_band(profile: Sequence[SoilLayer], omega_abs: np.ndarray) -> tuple[np.
             omega_abs / (0.4 * c_slow))
 
 
+def table_seconds(points: int, layers: int) -> float:
+    """Rough time (s) of :meth:`FlexibilityTable.build` on the reference 2-core machine:
+    ``H_zz`` costs ``2.2 + 4 n + 0.075 n^2`` microseconds a point on one core for ``n``
+    layers (measured, 65536 points: 10 us for 2 layers, 103 us for 20, 286 us for 40: the
+    layers' matrices, then the banded solve written densely), on every core."""
+    return points * (2.2 + 4.0 * layers + 0.075 * layers ** 2) * 1e-6 / resources.threads()
+
+
 @dataclass(frozen=True)
 class FlexibilityTable:
     """``kappa H_zz(kappa, |omega_r|)`` tabulated on wavenumbers that resolve it, per frequency.
@@ -168,6 +176,11 @@ class FlexibilityTable:
             w.size * n, _CHUNK) * (4 * dofs ** 2 + 60) + 16.0 * w.size * n * 8,
             {"frequencies": f"{w.size}", "wavenumbers per frequency": f"{n}"},
             "Use fewer frequencies, or a soil damping ratio that is not tiny.")
+        resources.check_time("the ground's flexibility table", table_seconds(
+            w.size * n, len(profile) - 1), {"frequencies": f"{w.size}",
+                                            "wavenumbers per frequency": f"{n}",
+                                            "soil layers": f"{len(profile) - 1}"},
+            "Use fewer soil layers (merge layers of like stiffness) or fewer frequencies.")
         # invert every row's cumulative density at once: rows offset by 2 keep the
         # concatenated abscissae ascending
         rows = 2.0 * np.arange(w.size)[:, None]
