@@ -245,7 +245,7 @@ def read_wheel_irregularities(r: Reader, data: Mapping, train: Train) -> dict:
     for i, item in enumerate(raw):
         w = f"wheel_irregularities.{i}"
         kind = item.get("type") if isinstance(item, Mapping) else None
-        if kind not in _WHEEL_IRREGULARITY:
+        if not isinstance(kind, str) or kind not in _WHEEL_IRREGULARITY:
             raise r.fail(w, f"type = {kind!r} is not allowed; allowed: 'flat', 'polygon'")
         it = r.table({"x": item}, "x", _WHEEL_IRREGULARITY[kind], label=w)
         wheel = it.get("wheel")
@@ -314,7 +314,7 @@ def read_irregularity(r: Reader, data: Mapping):
                                      "without one: [spectrum], [[wheel_irregularities]], "
                                      "[output] receptance or ground_points)")
     kind = raw.get("type")
-    if kind not in _IRREGULARITY:
+    if not isinstance(kind, str) or kind not in _IRREGULARITY:
         raise r.fail("irregularity", f"type = {kind!r} is not allowed; allowed: "
                                      f"{', '.join(repr(k) for k in _IRREGULARITY)}")
     it = r.table(data, "irregularity", _IRREGULARITY[kind])
