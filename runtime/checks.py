@@ -21,7 +21,11 @@ def real(where: str, name: str, value, unit: str = "") -> float:
     if isinstance(value, bool | str | bytes) or not isinstance(value, numbers.Real):
         raise InputTypeError(f"{where}: {name} = {value!r} must be a real number"
                              + (f" ({unit})" if unit else ""))
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:          # an integer beyond any float (TOML's are unbounded)
+        raise InputValueError(f"{where}: {name} = {value} is too large for a number"
+                              + (f" ({unit})" if unit else "")) from None
 
 
 def instance(where: str, name: str, value, kind: type, hint: str = "") -> None:

@@ -122,10 +122,35 @@ def read_toml(path: str | Path, what: str, max_bytes: int = MAX_TOML_BYTES,
         raise InputFileError(f"{path}: arrays or tables nested {depth} deep; a {what} nests "
                              f"at most {max_depth} deep")
     try:
-        return tomllib.loads(text), text
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputFileError(f"{path}: not valid TOML: {exc}") from None
     except RecursionError:
         raise InputFileError(f"{path}: nested too deeply for the TOML parser; a {what} nests "
                              f"at most {max_depth} deep") from None
+    big = _integer_beyond_64_bits(data)
+    if big is not None:
+        digits = str(big[0]) if len(str(big[0])) <= 24 else f"{str(big[0])[:20]}..."
+        raise InputFileError(f"{path}: not valid TOML: the integer {digits} at {big[1]} is "
+                             "beyond 64 bits (TOML's integers are 64-bit; write a float, "
+                             "e.g. 1e30)")
+    return data, text
+
+
+def _integer_beyond_64_bits(value, where: str = "") -> tuple[int, str] | None:
+    """The first integer (and its key path) that TOML's 64-bit integers cannot hold, which
+    Python's reader accepts (and ``float()`` of which overflows beyond 1e308)."""
+    if isinstance(value, dict):
+        items = value.items()
+    elif isinstance(value, list):
+        items = ((f"[{i}]", v) for i, v in enumerate(value))
+    else:
+        ok = isinstance(value, bool) or not isinstance(value, int) or -2**63 <= value < 2**63
+        return None if ok else (value, where or "the top")
+    for key, v in items:
+        found = _integer_beyond_64_bits(v, f"{where}.{key}" if where and not str(key)
+                                        .startswith("[") else f"{where}{key}")
+        if found:
+            return found
+    return None
 

@@ -301,3 +301,15 @@ def test_a_soil_of_many_layers_is_bounded_and_its_time_planned(tmp_path):
     for w in ("the ground's flexibility table would take about", "soil layers: 20",
               "Use fewer soil layers"):
         assert w in out.stderr, (w, out.stderr)
+
+
+def test_an_integer_beyond_64_bits_is_not_valid_toml(tmp_path):
+    """TOML's integers are 64-bit (its specification); Python's reader takes any size, and
+    ``float()`` of one beyond 1e308 overflows deep in a reader: refused where it is read."""
+    path = tmp_path / "big.toml"
+    path.write_text("a = 1\n[b]\nc = [1, " + "9" * 400 + "]\n")
+    with pytest.raises(InputFileError, match=r"the integer 9{20}\.\.\. at b\.c\[1\] is beyond "
+                                             "64 bits"):
+        read_toml(path, "scenario")
+    path.write_text(f"a = {2**63 - 1}\nb = {-2**63}\n")
+    assert read_toml(path, "scenario")[0] == {"a": 2**63 - 1, "b": -2**63}

@@ -32,7 +32,7 @@ def _cases(n: int):
 CASES = _cases(150)
 
 scalars = st.one_of(
-    st.integers(min_value=-10**30, max_value=10**30).map(str),
+    st.integers(min_value=-10**400, max_value=10**400).map(str),
     st.floats(allow_nan=True, allow_infinity=True).map(
         lambda x: {"nan": "nan", "inf": "inf", "-inf": "-inf"}.get(repr(x), repr(x))),
     st.sampled_from(["0", "-0.0", "1e300", "-1e300", "1e-320", "true", "false", '""',
@@ -114,23 +114,24 @@ def _parameters(path):
     return load_parameter_set(path)
 
 
-SCENARIO = (ROOT / "examples" / "bogie_dip.toml").read_text()
-GROUND = (ROOT / "examples" / "ground_vibration_dip.toml").read_text()
+SCENARIOS = sorted(p.name for p in (ROOT / "examples").glob("*.toml")
+                   if "[base" not in p.read_text())
+SWEEPS = ["pad_stiffness_sweep.toml", "receptance_morris.toml"]
 SOIL = (ROOT / "runtime" / "ground" / "soils" / "mezher_profile_3.toml").read_text()
-SWEEP = (ROOT / "examples" / "pad_stiffness_sweep.toml").read_text()
 PARAMETERS = (ROOT / "runtime" / "catalog" / "presets" / "bogie_5dof_paper.toml").read_text()
 
 
-@CASES
-@given(mutated(SCENARIO))
-def test_any_scenario_gives_a_result_or_a_bad_input_error(text):
-    _check(_scenario, text, "scenario.toml")
+def test_the_examples_are_split_into_scenarios_and_sweeps():
+    assert len(SCENARIOS) >= 9 and "bogie_dip.toml" in SCENARIOS
+    assert not set(SWEEPS) & set(SCENARIOS)
 
 
-@CASES
-@given(mutated(GROUND))
-def test_any_ground_scenario_gives_a_result_or_a_bad_input_error(text):
-    _check(_scenario, text, "ground.toml")
+@pytest.mark.parametrize("name", SCENARIOS)
+@_cases(40)
+@given(data=st.data())
+def test_any_scenario_gives_a_result_or_a_bad_input_error(name, data):
+    text = data.draw(mutated((ROOT / "examples" / name).read_text()))
+    _check(_scenario, text, name)
 
 
 @CASES
@@ -139,10 +140,12 @@ def test_any_soil_gives_a_result_or_a_bad_input_error(text):
     _check(_soil, text, "soil.toml")
 
 
-@_cases(60)
-@given(mutated(SWEEP))
-def test_any_sweep_gives_a_result_or_a_bad_input_error(text):
-    _check(_sweep, text, "sweep.toml")
+@pytest.mark.parametrize("name", SWEEPS)
+@_cases(40)
+@given(data=st.data())
+def test_any_sweep_gives_a_result_or_a_bad_input_error(name, data):
+    text = data.draw(mutated((ROOT / "examples" / name).read_text()))
+    _check(_sweep, text, name)
 
 
 @CASES

@@ -81,9 +81,13 @@ def load_soil(name_or_path: str | Path) -> SoilProfile:
 
 def _number(table: Mapping, key: str, where: str) -> float:
     value = table[key]
-    if isinstance(value, bool) or not isinstance(value, int | float) or not np.isfinite(value):
+    try:
+        number = float(value) if isinstance(value, int | float) else np.nan
+    except OverflowError:          # an integer beyond any float
+        number = np.inf
+    if isinstance(value, bool) or not np.isfinite(number):
         raise SoilError(f"{where}: {key} = {value!r} must be a finite number")
-    return float(value)
+    return number
 
 
 def _layer(table: object, where: str, half_space: bool) -> SoilLayer:
