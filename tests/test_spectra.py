@@ -342,3 +342,38 @@ def test_one_realisation_through_the_transfer_functions_equals_its_passage():
     steady = np.real(np.exp(1j * np.outer(t, kappa[inside] * v)) @ (c * H))
     passage = sim.contact_force[late][::7, 0]
     assert np.abs(passage - steady).max() < 1e-3 * np.abs(steady).max()
+
+
+def test_the_wheels_fourier_series_by_chirp_z_equals_the_direct_sum():
+    """A wheel's harmonics on a passage's uniform times by one chirp-z transform, against
+    the direct sum of complex exponentials at every 97th time (91157 harmonics: a flat at
+    tolerance 1e-7), relative to the sum of the amplitudes."""
+    from fourtrack.runtime.passage.periodic import fourier_series
+
+    rng = np.random.default_rng(7)
+    for M in (3, 2000, 91157):
+        m = np.arange(5, M + 5)
+        c = (rng.normal(size=(M, 2)) + 1j * rng.normal(size=(M, 2))) / m[:, None] ** 2
+        t = -0.16 + 4.7e-5 * np.arange(9512)
+        got = fourier_series(c, m, 65.2, t)
+        idx = np.arange(0, t.size, 97)
+        ref = np.real(np.exp(1j * 65.2 * np.outer(t[idx], m)) @ c)
+        assert np.abs(got[idx] - ref).max() < 1e-10 * np.abs(c).sum(axis=0).max()
+    # times that are not uniform take the direct sum
+    t = np.sort(rng.uniform(0, 0.3, 50))
+    m = np.arange(1, 40)
+    c = rng.normal(size=(39, 1)) + 0j
+    np.testing.assert_allclose(fourier_series(c, m, 10.0, t),
+                               np.real(np.exp(1j * 10.0 * np.outer(t, m)) @ c), rtol=1e-12)
+
+
+def test_a_tolerance_that_needs_harmonics_beyond_a_megahertz_is_refused():
+    from fourtrack.runtime.excitation.wheel import WheelIrregularityError
+    from fourtrack.runtime.passage.periodic import MAX_HARMONIC_HZ, plan_harmonics
+
+    flat = WheelFlat(length=0.04, radius=0.46)
+    m, _ = flat.harmonics(1e-7)
+    assert m[-1] * 30.0 / flat.circumference < MAX_HARMONIC_HZ      # computed, 15 s
+    assert plan_harmonics({0: flat}, 30.0, 1e-7) == m.size
+    with pytest.raises(WheelIrregularityError, match="up to .* MHz; above 1 MHz"):
+        plan_harmonics({0: flat}, 30.0, 5e-9)

@@ -12,11 +12,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fourtrack.runtime import resources
 from fourtrack.runtime.excitation.wheel import WheelIrregularityError
 from fourtrack.runtime.passage.fields import line_deflection
 from fourtrack.runtime.passage.interaction import contact_response
 from fourtrack.runtime.track.track import Track
 from fourtrack.runtime.vehicle.train import Train
+
+#: The highest harmonic a wheel irregularity may need (Hz): at 2.2 MHz the paper's slab
+#: track's poles are within rounding of the real axis (a flat at tolerance 5e-9 failed
+#: there); 1 MHz was computed (tolerance 1e-7 at 30 m/s).
+MAX_HARMONIC_HZ = 1e6
+#: Measured cost of one harmonic (s): the paper's bogie on the slab track, 91157 harmonics
+#: in 15 s, end to end.
+SECONDS_PER_HARMONIC = 1.6e-4
 
 
 @dataclass(frozen=True)
@@ -70,10 +79,33 @@ class PeriodicResponse:
         return out
 
 
+def plan_harmonics(wheels: dict, v: float, tol: float) -> int:
+    """The number of harmonics the wheels' irregularities need at ``tol``, checked before
+    any work: none above :data:`MAX_HARMONIC_HZ`, the time within the plan
+    (:func:`~fourtrack.runtime.resources.check_time`)."""
+    total = 0
+    for i, irr in wheels.items():
+        m, _ = irr.harmonics(tol)
+        top = m[-1] * v / irr.circumference if m.size else 0.0
+        if top > MAX_HARMONIC_HZ:
+            raise WheelIrregularityError(
+                f"wheel {i + 1}: tolerance {tol:g} needs {m.size} harmonics of the wheel's "
+                f"turn ({v / irr.circumference:.4g} Hz at {v:g} m/s), up to {top / 1e6:.3g} "
+                f"MHz; above {MAX_HARMONIC_HZ / 1e6:g} MHz the track's waves cannot be told "
+                "from undamped ones in double precision: loosen the tolerance (or, for a new "
+                "flat, use the rounded shape, whose harmonics fall faster)")
+        total += m.size
+    resources.check_time("the wheel irregularities' harmonics", SECONDS_PER_HARMONIC * total,
+                         {"harmonics": str(total), "tolerance": f"{tol:g}"},
+                         "loosen the tolerance")
+    return total
+
+
 def periodic_response(track: Track, train: Train, v: float, wheels: dict, t: np.ndarray,
                       tol: float = 1e-4) -> PeriodicResponse:
     """The steady state at times ``t`` (s) for ``wheels = {wheel index: irregularity}``."""
     t = np.asarray(t, dtype=float)
+    plan_harmonics(wheels, v, tol)
     m_w = train.n_wheels
     layers = range(len(track.layers))
     out = {k: np.zeros((t.size, m_w)) for k in ("force", "wheel", "rail", "dr")}
@@ -92,18 +124,43 @@ def periodic_response(track: Track, train: Train, v: float, wheels: dict, t: np.
         responses.append(resp)
         fields = [resp.layers[:, layer] for layer in layers]
         vehicle = list(train.vehicle_dofs(Om, resp.wheel))
-        for h in range(0, Om.size, 2048):   # chunks bound the (time, harmonic) matrix
-            rot = np.exp(1j * np.outer(t, Om[h:h + 2048]))
-            out["force"] += np.real(rot @ resp.force[h:h + 2048])
-            out["wheel"] += np.real(rot @ resp.wheel[h:h + 2048])
-            out["rail"] += np.real(rot @ resp.rail[h:h + 2048])
-            for layer, field in zip(layers, fields, strict=True):
-                under[:, layer] += np.real(rot @ field[h:h + 2048])
-            for d, amp in zip(dofs, vehicle, strict=True):
-                d += np.real(rot @ amp[h:h + 2048])
+        # every history at once: the columns of force, wheel, rail, layers and vehicle DOFs
+        columns = [resp.force, resp.wheel, resp.rail, *fields, *vehicle]
+        series = fourier_series(np.concatenate(columns, axis=1), m, Om[0] / m[0], t)
+        parts = np.split(series, np.cumsum([c.shape[1] for c in columns])[:-1], axis=1)
+        out["force"] += parts[0]
+        out["wheel"] += parts[1]
+        out["rail"] += parts[2]
+        for layer in layers:
+            under[:, layer] += parts[3 + layer]
+        for d, amp in zip(dofs, parts[3 + len(fields):], strict=True):
+            d += amp
         out["dr"][:, i] += irr.profile(v * t) - irr.mean
     return PeriodicResponse(time=t, contact_force=out["force"], wheel_displacement=out["wheel"],
                             rail_displacement=out["rail"], layer_displacement=under,
                             irregularity=out["dr"], vehicle_dofs=tuple(dofs),
                             responses=tuple(responses),
                             speed=float(v))
+
+
+def fourier_series(coef: np.ndarray, m: np.ndarray, omega0: float, t: np.ndarray) -> np.ndarray:
+    """``Re sum_j coef[j] exp(i m_j omega0 t)`` at the times ``t``, ``(t.size, K)`` for
+    ``coef`` ``(M, K)``.  Consecutive harmonics ``m`` on uniform times (the passages' case)
+    by one chirp-z transform per column, ``O((M + n_t) log)`` instead of ``M n_t`` complex
+    exponentials (a flat at tolerance 1e-7: 91157 harmonics at 10,000 times, 8 minutes
+    before); otherwise directly, in chunks.  The two agree to rounding (tested)."""
+    t = np.asarray(t, dtype=float)
+    uniform = (t.size > 2 and m.size > 1 and np.all(np.diff(m) == 1)
+               and np.allclose(np.diff(t), t[1] - t[0], rtol=1e-9, atol=0.0))
+    if not uniform:
+        out = np.zeros((t.size, coef.shape[1]))
+        for h in range(0, m.size, 2048):   # chunks bound the (time, harmonic) matrix
+            out += np.real(np.exp(1j * omega0 * np.outer(t, m[h:h + 2048])) @ coef[h:h + 2048])
+        return out
+    from scipy.signal import czt  # here, not at import time (import cost)
+
+    theta = omega0 * (t[1] - t[0])
+    # sum_j x_j exp(i j theta k): x_j = coef_j exp(i (m0 + j) omega0 t0), then exp(i m0 theta k)
+    x = coef * np.exp(1j * omega0 * m * t[0])[:, None]
+    X = czt(x, m=t.size, w=np.exp(1j * theta), a=1.0, axis=0)
+    return np.real(X * np.exp(1j * m[0] * theta * np.arange(t.size))[:, None])

@@ -46,7 +46,7 @@ from fourtrack.runtime.passage.interaction import (
     InteractionError,
     contact_response,
 )
-from fourtrack.runtime.passage.periodic import periodic_response
+from fourtrack.runtime.passage.periodic import periodic_response, plan_harmonics
 from fourtrack.runtime.passage.window import (
     AMPLIFICATION,
     DEFAULT_TOL,
@@ -242,6 +242,8 @@ def simulate(track: Track, train: Train, v: float, irregularity, points=(),
                                     "state; use steady_state(track, train, v, harmonic)")
     checks.instance("simulate", "irregularity", irregularity, CosineDip | SampledProfile,
                     "a CosineDip or a SampledProfile")
+    if wheel_irregularities:
+        plan_harmonics(wheel_irregularities, v, tol)      # before any grid is sized
     if grid is None:
         grid = choose_grid(train, v, irregularity, tol, f_max, duration, t_start, window,
                            period=period)
