@@ -313,3 +313,16 @@ def test_an_integer_beyond_64_bits_is_not_valid_toml(tmp_path):
         read_toml(path, "scenario")
     path.write_text(f"a = {2**63 - 1}\nb = {-2**63}\n")
     assert read_toml(path, "scenario")[0] == {"a": 2**63 - 1, "b": -2**63}
+
+
+def test_a_hertz_passage_plans_its_time_steps():
+    """The time steps' estimate (the example's: about 0.5 s) against a limit of 0.005
+    minute: refused before the steps run, with its drivers named."""
+    env = {**os.environ, "FOURTRACK_MAX_MINUTES": "0.005"}
+    out = subprocess.run([sys.executable, "-m", "fourtrack.cli", "run",
+                          "examples/wheel_flat_hertz.toml"], capture_output=True, text=True,
+                         cwd=ROOT, timeout=300, env=env)
+    assert out.returncode == 2, out.stderr
+    for w in ("the nonlinear passage's time steps would take about", "time steps:",
+              "wheels: 2", "Shorten the passage"):
+        assert w in out.stderr, (w, out.stderr)

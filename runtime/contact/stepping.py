@@ -47,6 +47,15 @@ def stepping_bytes(n_steps: int, m: int, L: int, n_dofs: int) -> float:
             + 8.0 * n_steps * (4 * m + n_dofs))
 
 
+def stepping_seconds(n_steps: int, m: int, L: int) -> float:
+    """Rough time (s) of :func:`step_passage` on the reference 2-core machine: 60 us a step
+    (the Newton solve and the vehicle's step in Python) plus ``1.3e-10 m^2 (B + F log2 F /
+    B)`` (measured: the paper's bogie 72 us a step, the ICE 3's 32 wheels 280 us)."""
+    B = block_size(L)
+    F = int(2 ** np.ceil(np.log2(L + B)))
+    return n_steps * (60e-6 + 1.3e-10 * m * m * (B + F * np.log2(F) / B))
+
+
 def step_passage(imp: ContactImpulses, vehicle: Newmark, excitation: np.ndarray,
                  P0: np.ndarray, C_H: np.ndarray, d0: np.ndarray) -> Histories:
     """Run the passage: ``excitation (n_t, m)`` is ``dw + dr`` at each wheel and step (m),
@@ -61,6 +70,10 @@ def step_passage(imp: ContactImpulses, vehicle: Newmark, excitation: np.ndarray,
                     {"time steps": str(n_t), "wheels": str(m),
                      "track memory": f"{L} steps ({L * imp.dt:.3g} s)"},
                     "Shorten the passage, use a longer time step or fewer vehicles.")
+    resources.check_time("the nonlinear passage's time steps", stepping_seconds(n_t, m, L),
+                         {"time steps": str(n_t), "wheels": str(m),
+                          "track memory": f"{L} steps ({L * imp.dt:.3g} s)"},
+                         "Shorten the passage, use a longer time step or fewer vehicles.")
     h = np.zeros((F, imp.h.shape[2]))
     h[:L] = imp.h[0]
     # (F/2+1, m, m), contiguous: the batched product below is 5x slower on a strided copy
