@@ -138,3 +138,21 @@ def test_resume_recomputes_damaged_chunks_and_keeps_them(fresh_store, tmp_path):
     # the sound chunk was not computed again
     xr.testing.assert_identical(
         xr.load_dataset(store / "chunks" / "chunk-000001.nc", engine="scipy"), foreign)
+
+
+def test_a_sweep_over_the_time_limit_stops_after_its_first_chunk_and_resumes(
+        fresh_store, tmp_path, monkeypatch):
+    """The sweep's time is measured on its first chunk (about 0.3 s a point here, so 0.6 s
+    for the two left) and refused over FOURTRACK_MAX_MINUTES (here 0.001 minute); the
+    chunk is kept, and --resume under the default limit completes the same sweep."""
+    from fourtrack.runtime.resources import ResourceError
+
+    path, _, ds = fresh_store
+    store = tmp_path / "store"
+    monkeypatch.setenv("FOURTRACK_MAX_MINUTES", "0.001")
+    with pytest.raises(ResourceError, match=r"the rest of the sweep would take about .*"
+                                            r"chunks left: 2"):
+        run_sweep(path, out=store, workers=0)
+    assert sorted(p.name for p in (store / "chunks").iterdir()) == ["chunk-000000.nc"]
+    monkeypatch.delenv("FOURTRACK_MAX_MINUTES")
+    xr.testing.assert_identical(run_sweep(path, out=store, workers=0, resume=True), ds)

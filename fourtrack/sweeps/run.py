@@ -128,16 +128,36 @@ def _task_args(sweep: Sweep, store: SweepStore, chunk: int, memory_gb: float | N
             sweep.metrics, sweep.metric_shapes, hist, memory_gb)
 
 
+def plan_time(sweep: Sweep, left: int, points: int, elapsed: float, parallel: int) -> None:
+    """The sweep's time, measured: a round of chunks (one on each of ``parallel`` workers,
+    ``points`` points each) took ``elapsed`` seconds, so the ``left`` chunks take about
+    ``elapsed left / parallel``; said over two minutes, refused over
+    ``FOURTRACK_MAX_MINUTES`` (the chunks computed are kept: raise the limit and
+    ``--resume``).  A sweep's points differ in cost: a rough estimate."""
+    from fourtrack.runtime import resources
+
+    resources.check_time(
+        f"{sweep.source}: the rest of the sweep", elapsed * left / parallel,
+        {"points": str(sweep.n_points), "chunks left": str(left),
+         "one round": f"{elapsed:.3g} s for {points} point(s) a worker", "workers": str(parallel)},
+        "Use fewer points or more workers; what is computed is kept in the store (raise "
+        "FOURTRACK_MAX_MINUTES and --resume to go on)")
+
+
 def run(sweep: Sweep, store: SweepStore, workers: int | None = None,
         scheduler: str | None = None, progress: Callable[[int], None] | None = None
         ) -> dict[int, int]:
     """Compute every chunk the store does not hold yet; ``progress(n)`` after each chunk
     with its number of points.  Returns the peak resident memory (bytes) of every process
     that computed points, by process id."""
+    import time
+
     from fourtrack.runtime import resources
 
     todo = sorted(set(range(store.n_chunks)) - store.done())
     peaks: dict[int, int] = {}
+    start, parallel = time.perf_counter(), 1 if workers == 0 else (workers or os.cpu_count() or 1)
+    finished: list[int] = []
 
     def record(c: int, result: dict) -> None:
         store.write(c, result)
@@ -146,6 +166,12 @@ def run(sweep: Sweep, store: SweepStore, workers: int | None = None,
             peaks[pid] = max(peak, peaks.get(pid, 0))
         if progress:
             progress(len(store.points(c)))
+        finished.append(c)
+        # after the first chunk, and again after a round of every worker: each then took
+        # about one round's time, and (chunks left) / workers rounds remain
+        if len(finished) in (1, parallel) and len(finished) < len(todo):
+            plan_time(sweep, len(todo) - len(finished), len(store.points(c)),
+                      time.perf_counter() - start, parallel)
 
     if not todo:
         return peaks
