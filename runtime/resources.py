@@ -229,6 +229,14 @@ def check(what: str, need: float, drivers: Mapping[str, str], advice: str) -> No
             "limits; FOURTRACK_MEMORY_GB replaces half the machine's memory.)")
 
 
+def passage_seconds(n_fft: int, m: int) -> float:
+    """Rough time (s) of a linear passage on the reference 2-core machine: about 30 us a
+    sample of its FFT grid, a little more with many wheels (measured without fixed points:
+    the paper's bogie 15-23 us a sample, 92160 and 400000 samples; the ICE 3's 32 wheels
+    26 us)."""
+    return 3e-5 * n_fft * (1 + 0.01 * m)
+
+
 def passage_bytes(n_fft: int, n_out: int, m: int, n_layers: int, n_poles: int,
                   n_vehicle_dofs: int, n_vehicles: int, n_points: int = 0,
                   n_snapshot_values: int = 0) -> float:

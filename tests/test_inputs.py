@@ -326,3 +326,16 @@ def test_a_hertz_passage_plans_its_time_steps():
     for w in ("the nonlinear passage's time steps would take about", "time steps:",
               "wheels: 2", "Shorten the passage"):
         assert w in out.stderr, (w, out.stderr)
+
+
+def test_a_linear_passage_plans_its_time_before_any_solve():
+    """The passage's estimate (the example's at 40 m/s: about 3 s on its 92160-sample grid)
+    against a limit of 0.01 minute: refused by the study's plan, with its grid named."""
+    env = {**os.environ, "FOURTRACK_MAX_MINUTES": "0.01"}
+    out = subprocess.run([sys.executable, "-m", "fourtrack.cli", "run",
+                          "examples/bogie_dip.toml"], capture_output=True, text=True,
+                         cwd=ROOT, timeout=300, env=env)
+    assert out.returncode == 2, out.stderr
+    for w in ("the passage at v = 40 m/s would take about", "FFT grid: 9.216e+04 samples",
+              "loosen the tolerance"):
+        assert w in out.stderr, (w, out.stderr)

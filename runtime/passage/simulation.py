@@ -134,6 +134,9 @@ def check_passage(track: Track, train: Train, grid: Grid, tol: float, n_points: 
          "wheels": str(train.n_wheels)},
         "Shorten the output window (time_range, fewer or nearer fixed points), loosen the "
         "tolerance, or run fewer vehicles.")
+    resources.check_time(what, resources.passage_seconds(grid.n, train.n_wheels),
+                         {"FFT grid": f"{grid.n:.4g} samples", "wheels": str(train.n_wheels)},
+                         "Shorten the output window or loosen the tolerance.")
 
 
 def irregularity_spectrum(irregularity, Omega: np.ndarray, v: float) -> np.ndarray:
