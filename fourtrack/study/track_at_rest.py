@@ -55,33 +55,15 @@ def read_decay_limits(path: str | Path) -> DecayLimits:
     shipped).  Refused, naming the file: a missing source, bands off the one-third-octave
     grid or given twice, limits that are not positive finite dB/m."""
     from fourtrack.runtime.checks import InputValueError
-    from fourtrack.runtime.inputs import MAX_CSV_BYTES, read_text
-    from fourtrack.runtime.track.decay import check_band_centres
+    from fourtrack.runtime.track.decay import read_band_table
 
-    text = read_text(path, "decay-rate limits file", MAX_CSV_BYTES)
-    lines = [line.strip() for line in text.splitlines() if line.strip()]
-    sources = [line.split(":", 1)[1].strip() for line in lines
-               if line.startswith("#") and line[1:].strip().lower().startswith("source:")]
+    f, limit, comments = read_band_table(path, "decay-rate limits file", LIMITS_HEADER,
+                                         "limits")
+    sources = [c.split(":", 1)[1].strip() for c in comments
+               if c.lower().startswith("source:")]
     if not sources or not sources[0]:
         raise InputValueError(f"{path}: no '# source: ...' line: say where the limits come from "
                               "(e.g. '# source: ISO 3095:2013, Table ..., my copy')")
-    rows = [line for line in lines if not line.startswith("#")]
-    if not rows or tuple(h.strip() for h in rows[0].split(",")) != LIMITS_HEADER:
-        raise InputValueError(f"{path}: header {rows[0] if rows else ''!r}: expected "
-                              f"{','.join(LIMITS_HEADER)}")
-    try:
-        data = np.array([[float(x) for x in line.split(",")] for line in rows[1:]])
-    except ValueError:
-        raise InputValueError(f"{path}: every row must be two numbers") from None
-    if data.ndim != 2 or data.shape[0] < 1 or data.shape[1] != 2:
-        raise InputValueError(f"{path}: give at least one row of two numbers")
-    f, limit = data[:, 0], data[:, 1]
-    if not (np.all(np.isfinite(data)) and np.all(f > 0) and np.all(np.diff(f) > 0)):
-        raise InputValueError(f"{path}: bands must be finite, > 0 Hz and increasing")
-    if not np.all(limit > 0):
-        raise InputValueError(f"{path}: limits must be > 0 dB/m (got "
-                              f"{float(limit[limit <= 0][0]):g})")
-    check_band_centres(f, str(path))
     return DecayLimits(f, limit, sources[0], str(path))
 
 

@@ -27,7 +27,7 @@ import numpy as np
 
 from fourtrack.runtime import checks
 from fourtrack.runtime.inputs import MAX_CSV_BYTES, InputFileError, read_text
-from fourtrack.runtime.track.decay import check_band_centres
+from fourtrack.runtime.track.decay import check_band_centres, read_band_table
 from fourtrack.runtime.track.sensitivities import receptance_gradient
 from fourtrack.runtime.track.track import Track
 
@@ -191,28 +191,10 @@ DECAY_HEADER = ("band_centre_hz", "decay_rate_db_per_m")
 
 def read_decay_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     """``(band_centre_hz, decay_rate_db_per_m)`` from a measured decay-rate file: CSV with the
-    header ``band_centre_hz,decay_rate_db_per_m`` (one-third-octave centres, dB/m > 0)."""
-    path = Path(path)
-    try:
-        text = read_text(path, "measured decay-rate file", MAX_CSV_BYTES)
-    except InputFileError as exc:
-        raise MeasurementError(str(exc)) from None
-    lines = [line for line in text.splitlines() if line.strip()]
-    if not lines or tuple(h.strip() for h in lines[0].split(",")) != DECAY_HEADER:
-        raise MeasurementError(f"{path}: header {lines[0] if lines else ''!r}: expected "
-                               f"{','.join(DECAY_HEADER)}")
-    try:
-        data = np.array([[float(x) for x in line.split(",")] for line in lines[1:]])
-    except ValueError:
-        raise MeasurementError(f"{path}: every row must be two numbers") from None
-    if data.ndim != 2 or data.shape[1] != 2 or data.shape[0] < 2:
-        raise MeasurementError(f"{path}: give at least two rows of two numbers")
-    f, rate = data[:, 0], data[:, 1]
-    if not np.all(np.isfinite(data)) or np.any(f <= 0) or np.any(np.diff(f) <= 0):
-        raise MeasurementError(f"{path}: bands must be finite, > 0 Hz and increasing")
-    if np.any(rate <= 0):
-        raise MeasurementError(f"{path}: decay rates must be > 0 dB/m")
-    check_band_centres(f, str(path), MeasurementError)
+    header ``band_centre_hz,decay_rate_db_per_m`` (one-third-octave centres, dB/m > 0;
+    :func:`~fourtrack.runtime.track.decay.read_band_table`)."""
+    f, rate, _ = read_band_table(path, "measured decay-rate file", DECAY_HEADER,
+                                 "decay rates", MeasurementError, min_rows=2)
     return f, rate
 
 

@@ -88,6 +88,41 @@ def check_band_centres(bands_hz, where: str, error=checks.InputValueError) -> No
                     f"band ({float(exact[i]):.4g} Hz); give one rate per band")
 
 
+def read_band_table(path, what: str, header: tuple[str, str], values: str,
+                    error=checks.InputValueError, min_rows: int = 1
+                    ) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """``(band_centre_hz, values, comments)`` of a CSV of one-third-octave bands: the
+    ``header``, rows of two numbers (bands finite, > 0 Hz, increasing, on the band grid of
+    :func:`check_band_centres`; ``values`` > 0), lines starting with ``#`` returned as
+    ``comments`` (without the ``#``).  Read by :func:`~fourtrack.runtime.inputs.read_text`;
+    every refusal is an ``error`` naming the file."""
+    from fourtrack.runtime.inputs import MAX_CSV_BYTES, InputFileError, read_text
+
+    try:
+        text = read_text(path, what, MAX_CSV_BYTES)
+    except InputFileError as exc:
+        raise error(str(exc)) from None
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    comments = [line[1:].strip() for line in lines if line.startswith("#")]
+    rows = [line for line in lines if not line.startswith("#")]
+    if not rows or tuple(h.strip() for h in rows[0].split(",")) != header:
+        raise error(f"{path}: header {rows[0] if rows else ''!r}: expected {','.join(header)}")
+    try:
+        data = np.array([[float(x) for x in line.split(",")] for line in rows[1:]])
+    except ValueError:
+        raise error(f"{path}: every row must be two numbers") from None
+    if data.ndim != 2 or data.shape[1] != 2 or data.shape[0] < min_rows:
+        raise error(f"{path}: give at least {'two rows' if min_rows == 2 else 'one row'} of "
+                    "two numbers")
+    f, value = data[:, 0], data[:, 1]
+    if not np.all(np.isfinite(data)) or np.any(f <= 0) or np.any(np.diff(f) <= 0):
+        raise error(f"{path}: bands must be finite, > 0 Hz and increasing")
+    if np.any(value <= 0):
+        raise error(f"{path}: {values} must be > 0 dB/m (got {float(value[value <= 0][0]):g})")
+    check_band_centres(f, str(path), error)
+    return f, value, comments
+
+
 def interval_lengths(x: np.ndarray) -> np.ndarray:
     """``dx_n``: half the distance to each neighbour (m), half an interval at each end."""
     x = np.asarray(x, dtype=float)
