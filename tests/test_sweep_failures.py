@@ -142,14 +142,18 @@ def test_resume_recomputes_damaged_chunks_and_keeps_them(fresh_store, tmp_path):
 
 def test_a_sweep_over_the_time_limit_stops_after_its_first_chunk_and_resumes(
         fresh_store, tmp_path, monkeypatch):
-    """The sweep's time is measured on its first chunk (about 0.3 s a point here, so 0.6 s
-    for the two left) and refused over FOURTRACK_MAX_MINUTES (here 0.001 minute); the
-    chunk is kept, and --resume under the default limit completes the same sweep."""
+    """The sweep's time is measured on its first chunk and refused over
+    FOURTRACK_MAX_MINUTES (here 1e-6 minute: any chunk takes longer); the chunk is kept,
+    and --resume under the default limit completes the same sweep.  Each point's own
+    passage plan is set to zero seconds, so that the limit stops the sweep, not its points
+    (they would be recorded as failed)."""
+    from fourtrack.runtime import resources
     from fourtrack.runtime.resources import ResourceError
 
     path, _, ds = fresh_store
     store = tmp_path / "store"
-    monkeypatch.setenv("FOURTRACK_MAX_MINUTES", "0.001")
+    monkeypatch.setattr(resources, "passage_seconds", lambda *args: 0.0)
+    monkeypatch.setenv("FOURTRACK_MAX_MINUTES", "1e-6")
     with pytest.raises(ResourceError, match=r"the rest of the sweep would take about .*"
                                             r"chunks left: 2"):
         run_sweep(path, out=store, workers=0)
