@@ -4,7 +4,8 @@ sleeper and at mid-span (4096 frequencies, exact residues) beside a finite-eleme
 frequencies and scaled to 4096); the moving harmonic load with its Floquet harmonics
 ``n = -2 .. 2`` (4096 frequencies, one speed, the default tolerance 1e-6); the deflection
 under a moving constant load at 32 positions across a bay with its profile
-(``fourtrack moving-load``'s work for one speed)."""
+(``fourtrack moving-load``'s work for one speed); the steady sleeper-passing forces; a bogie
+over a rail dip on the sleepers in time, beside the finite-element rail."""
 
 import sys
 from pathlib import Path
@@ -123,4 +124,42 @@ class PassingFiniteElement:
 
         t = time.perf_counter()
         self.fe.passage(self.q, 80.0, -8 * self.fe.d, 16, sub=8)
+        return time.perf_counter() - t
+
+
+class DipPassage:
+    """A rail dip on the sleepers in time (``sleeper_track_passage`` at its defaults: four
+    Floquet harmonics, 0.1 s of memory, dt = 1e-4 s, linear springs): the paper's bogie at
+    80 m/s over a 0.3 mm, 2 m cosine dip, 0.33 s of passage; beside it
+    ``track_baseline_*``: the finite-element rail of ``tests/fe_rail.py`` over the same dip
+    (90 bays, 24 elements a bay, 44 bays run from its static state: the test's settings, 1.5
+    to 1.8 % from it)."""
+
+    number, repeat, timeout = 1, 1, 900
+    unit = "seconds"
+
+    def setup(self):
+        from fourtrack.runtime.excitation.irregularity import CosineDip
+        from fourtrack.runtime.vehicle.train import Train, Vehicle
+
+        self.track = _track()
+        self.vehicle = Vehicle.from_catalog("bogie_5dof_hertz", "bogie_5dof_hertz_paper")
+        self.bogie = Train([self.vehicle])
+        self.dip = CosineDip(start=2.0, length=2.0, depth=3e-4)
+
+    def time_fourtrack_bogie_over_2_m_dip_80_m_s_on_sleepers(self):
+        from fourtrack.runtime.contact.sleepers import sleeper_track_passage
+
+        sleeper_track_passage(self.track, self.bogie, 80.0, self.dip, t_end=0.195)
+
+    def track_baseline_finite_element_bogie_over_2_m_dip_44_bays(self):
+        import time
+
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+        from fe_rail import BogieOnFiniteRail
+
+        t = time.perf_counter()
+        fe = BogieOnFiniteRail(self.track.params, n_bays=90, per_bay=24)
+        fe.passage(dict(self.vehicle.params), 80.0, -18 * fe.d, 44, sub=8,
+                   irregularity=self.dip.profile)
         return time.perf_counter() - t

@@ -7,6 +7,8 @@ SleeperTrack                   a rail on discrete sleepers: receptances at rest,
                                loads and their Floquet harmonics (runtime.sleepers)
 sleeper_passing                a train's steady contact forces on a smooth rail over the
                                sleepers: the sleeper-passing harmonics (runtime.sleepers)
+sleeper_track_passage          a train over a dip or profile on the sleepers, in time, with
+                               linear or Hertz contact (runtime.contact.sleepers)
 load_train, list_trains        a train by name or from a train file: a Formation, its
                                ``train`` placed coupler to coupler (runtime.vehicle.formation)
 CosineDip, Harmonic, SampledProfile
@@ -56,6 +58,7 @@ _API = {
     "PolygonalWheel": "fourtrack.runtime.excitation.wheel",
     "hertz_stiffness": "fourtrack.runtime.vehicle.contact",
     "hertz_passage": "fourtrack.runtime.contact.passage",
+    "sleeper_track_passage": "fourtrack.runtime.contact.sleepers",
     "hertz_coefficient": "fourtrack.runtime.contact.hertz",
     "receptance_dataset": "fourtrack.study.results",
     "contact_force_gradient": "fourtrack.runtime.passage.sensitivities",

@@ -48,10 +48,12 @@ LAYERS = {
     # and the vehicles that roll over it
     "fourtrack.runtime.sleepers": {"fourtrack.runtime", "fourtrack.runtime.catalog",
                                    "fourtrack.runtime.track", "fourtrack.runtime.vehicle"},
-    # nonlinear contact in time: on the track's receptances and the vehicles' matrices
+    # contact in time: on the track's receptances (continuous or on sleepers) and the
+    # vehicles' matrices
     "fourtrack.runtime.contact": {"fourtrack.runtime", "fourtrack.runtime.catalog",
                                   "fourtrack.runtime.track", "fourtrack.runtime.vehicle",
-                                  "fourtrack.runtime.excitation", "fourtrack.runtime.passage"},
+                                  "fourtrack.runtime.excitation", "fourtrack.runtime.passage",
+                                  "fourtrack.runtime.sleepers"},
 }
 RUNTIME = set(LAYERS)
 for _part in RUNTIME:                                 # the generated modules are the runtime's input

@@ -1,0 +1,132 @@
+"""A bogie over a rail dip on the sleepers, in time: each number against an independent source.
+
+- the contact forces against the time-domain finite-element rail of ``tests/fe_rail.py``
+  (sleepers as masses, the bogie written out by hand, Newmark), run from its static state
+  far enough ahead of the dip that its start transient has died out;
+- Hertz's law against the linear springs: for a shallow dip the two differ like the square
+  of the dynamic force (the law's curvature), and a deep dip lifts the wheels off, never
+  pulling on the rail;
+- the refusals name the value.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from fe_rail import BogieOnFiniteRail
+
+from fourtrack.runtime.contact.hertz import hertz_coefficient, linearised_stiffness
+from fourtrack.runtime.contact.passage import ContactPassageError
+from fourtrack.runtime.contact.sleepers import sleeper_track_passage
+from fourtrack.runtime.excitation.irregularity import CosineDip
+from fourtrack.runtime.sleepers.track import SleeperTrack
+from fourtrack.runtime.vehicle.train import Train, Vehicle
+
+TRACK = SleeperTrack.from_catalog("rail_on_sleepers", "rail_on_sleepers_uic60")
+D = TRACK.spacing
+BOGIE = Vehicle.from_catalog("bogie_5dof_hertz", "bogie_5dof_hertz_paper")
+V = 80.0
+
+
+def _low_pass(x: np.ndarray, dt: float, f_cut: float) -> np.ndarray:
+    X = np.fft.rfft(x - x.mean(axis=0), axis=0)
+    X[np.fft.rfftfreq(x.shape[0], dt) > f_cut] = 0
+    return np.fft.irfft(X, n=x.shape[0], axis=0) + x.mean(axis=0)
+
+
+@pytest.fixture(scope="module")
+def dip_passage():
+    dip = CosineDip(start=2.0, length=2.0, depth=3e-4)
+    fe = BogieOnFiniteRail(dict(TRACK.params), n_bays=90, per_bay=24)
+    t_fe, N_fe = fe.passage(dict(BOGIE.params), V, -18 * D, 44, sub=8, irregularity=dip.profile)
+    ours = sleeper_track_passage(TRACK, Train([BOGIE]), V, dip, t_end=t_fe[-1])
+    return dip, t_fe, N_fe, ours
+
+
+def test_dip_on_sleepers_against_the_time_domain_finite_element_rail(dip_passage):
+    dip, t_fe, N_fe, p = dip_passage
+    t = p.time
+    sel = t > 0.0                       # the FE model has long left its static start
+    ref = np.stack([np.interp(t[sel], t_fe, N_fe[:, j]) for j in range(2)], axis=-1)
+    ours = p.total_contact_force[sel]
+    # both below 1.6 kHz: the FE model's elements, crossed at v / h = 3.2 kHz, excite their
+    # own harmonics, which the continuous rail does not have
+    a, b = (_low_pass(x, p.time_step, 1600.0)[200:-200] for x in (ours, ref))
+    swing = np.abs(a - a.mean(axis=0)).max(axis=0)
+    # measured 1.8 % and 1.5 % of the dynamic swing (the FE model itself is within about
+    # 1 % of the Floquet solution at 24 elements a bay: tests/test_sleeper_passing.py)
+    assert np.all(np.abs(a - b).max(axis=0) < 3e-2 * swing)
+    # the dip matters: its forces are several times the sleeper-passing ones
+    assert np.all(swing > 8e3)
+    np.testing.assert_allclose(ours.mean(axis=0), p.static_load, rtol=2e-2)
+
+
+def test_the_reported_approximations_are_small(dip_passage):
+    p = dip_passage[3]
+    assert p.truncation < 2e-3 and p.harmonics == 4
+    assert 0 < p.memory_cut < 0.1
+    assert "Floquet harmonics" in p.accuracy
+
+
+def test_hertz_law_differs_from_the_springs_like_the_square_of_the_force():
+    # Hertz's law about the static load: P - P0 = k_H e + k_H e^2 / (4 delta_0) + ..., so
+    # with the same k_H the laws differ by about N^2 / (4 k_H delta_0) = N^2 / (6 P0)
+    C_H = hertz_coefficient(0.46, 0.3)
+    P0 = Train([BOGIE]).static_wheel_loads()
+    bogie = Vehicle(BOGIE.module, BOGIE.parameters.with_overrides(
+        {f"k_H_{w}": float(k) for w, k in zip(BOGIE.module.WHEELS,
+                                              linearised_stiffness(P0, C_H), strict=True)}))
+    kw = dict(t_end=0.08, memory=0.04, harmonics=2)
+    ratios = []
+    for depth in (2e-4, 4e-4):
+        dip = CosineDip(start=1.0, length=2.0, depth=depth)
+        lin = sleeper_track_passage(TRACK, Train([bogie]), V, dip, **kw)
+        hz = sleeper_track_passage(TRACK, Train([bogie]), V, dip, law="hertz",
+                                   coefficient=C_H, **kw)
+        diff = np.abs(hz.contact_force - lin.contact_force).max()
+        second = (lin.contact_force**2 / (6 * P0)).max()
+        ratios.append(diff / second)
+        # Hertz's law holds at every step after the first (the first is the linear steady
+        # state the passage starts from)
+        P = hz.total_contact_force[1:]
+        on = hz.compression[1:] > 0
+        assert np.abs(hz.compression[1:] - (P / C_H) ** (2 / 3))[on].max() < 1e-10
+    # the difference scales like the square of the force: the same fraction of N^2 / (6 P0)
+    # at both depths (measured 0.23 and 0.21: the wheel and rail, as compliant as the contact,
+    # take part of the law's extra force; the sleeper-passing forces, the same at both
+    # depths, make the fraction drift a little)
+    assert all(0.1 < r < 1.0 for r in ratios), ratios
+    assert abs(ratios[1] / ratios[0] - 1) < 0.2, ratios
+
+
+def test_a_deep_dip_lifts_the_wheels_and_never_pulls():
+    C_H = hertz_coefficient(0.46, 0.3)
+    dip = CosineDip(start=1.0, length=1.0, depth=3e-3)
+    p = sleeper_track_passage(TRACK, Train([BOGIE]), V, dip, law="hertz", coefficient=C_H,
+                              t_end=0.06, memory=0.04, harmonics=2)
+    total = p.total_contact_force
+    assert total.min() >= 0.0
+    lost = p.contact_losses()
+    assert any(lost), "a 3 mm dip over 1 m at 80 m/s lifts the wheels"
+    assert np.all(p.compression[total == 0] <= 0)
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    (dict(v=0.0), "must be > 0"),
+    (dict(law="elastic"), "allowed: 'linear', 'hertz'"),
+    (dict(law="hertz"), "needs the coefficient"),
+    (dict(time_step=1e-2), "time_step = 0.01"),
+    (dict(harmonics=-1), "harmonics = -1"),
+    (dict(memory=1e-4), "memory = 0.0001"),
+])
+def test_refusals_name_the_value(kwargs, words):
+    args = dict(v=V, irregularity=None, t_end=0.01) | kwargs
+    v = args.pop("v")
+    with pytest.raises((ContactPassageError, ValueError), match=words.replace("(", r"\(")):
+        sleeper_track_passage(TRACK, Train([BOGIE]), v, **args)
+
+
+def test_a_rigid_wheel_is_refused_on_the_sleepers():
+    rigid = Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper")
+    with pytest.raises(ContactPassageError, match="no contact springs"):
+        sleeper_track_passage(TRACK, Train([rigid]), V, None, t_end=0.01)
