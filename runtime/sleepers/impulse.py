@@ -47,7 +47,7 @@ IMAGES = 2            # spectral images of M folded in on each side of the band
 IMAGE_STRIDE = 16     # the images are smooth and small: every 16th band frequency
 #: Default memory (s) of the responses.  The catalog track's rail has no damping of its own,
 #: and at the pinned-pinned frequency (about 1 kHz) the rail between the sleepers hardly moves
-#: them: that wave rings for long (its sum |h| falls only like the square root of time), so
+#: them: that wave rings for long (its ``sum |h|`` grows like the square root of time), so
 #: the response is cut here and what the cut leaves is reported (``cut``).
 MEMORY = 0.1
 #: Measured cost of the wavenumber integrals (s per frequency, 2 cores, 3 wheel offsets, 8
