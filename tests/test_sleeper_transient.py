@@ -11,6 +11,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from fe_rail import BogieOnFiniteRail
@@ -126,7 +128,76 @@ def test_refusals_name_the_value(kwargs, words):
         sleeper_track_passage(TRACK, Train([BOGIE]), v, **args)
 
 
-def test_a_rigid_wheel_is_refused_on_the_sleepers():
+def test_a_rigid_wheel_needs_hertz_law_on_the_sleepers():
     rigid = Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper")
-    with pytest.raises(ContactPassageError, match="no contact springs"):
+    with pytest.raises(ContactPassageError, match="no contact springs.*law = 'hertz'"):
         sleeper_track_passage(TRACK, Train([rigid]), V, None, t_end=0.01)
+
+
+def test_springs_in_series_with_a_rigid_wheel_are_the_declared_contact_springs():
+    # two routes to the same model: the bogie declared with contact springs (the generated
+    # vehicle graph) and the rigid bogie with the springs added in series at the contacts
+    # (K* (I + D K*)^-1), both under Hertz's law: equal to rounding
+    C_H = hertz_coefficient(0.46, 0.3)
+    dip = CosineDip(start=1.0, length=2.0, depth=3e-4)
+    kw = dict(t_end=0.06, memory=0.04, harmonics=2, law="hertz", coefficient=C_H)
+    a = sleeper_track_passage(TRACK, Train([BOGIE]), V, dip, **kw)
+    rigid = Vehicle.from_catalog("bogie_5dof", "bogie_5dof_paper")
+    b = sleeper_track_passage(TRACK, Train([rigid]), V, dip, **kw)
+    assert np.abs(a.contact_force).max() > 5e3
+    np.testing.assert_allclose(b.contact_force, a.contact_force, rtol=0,
+                               atol=1e-9 * np.abs(a.contact_force).max())
+    np.testing.assert_allclose(b.wheel_displacement, a.wheel_displacement, rtol=0,
+                               atol=1e-9 * np.abs(a.wheel_displacement).max())
+
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "bogie_dip_sleepers.toml"
+
+
+def test_the_scenario_runs_the_passage_on_the_sleepers():
+    # plumbing: the scenario's study is the function's passage (the physics is checked
+    # against the finite-element rail above)
+    import fourtrack
+
+    ds = fourtrack.run_scenario(EXAMPLE)
+    sc = fourtrack.load_scenario(EXAMPLE)
+    p = sleeper_track_passage(sc.track, sc.train, 80.0, sc.irregularity,
+                              t_start=float(ds.time[0]), t_end=float(ds.time[-1]))
+    np.testing.assert_allclose(ds.contact_force.values[0], p.contact_force, rtol=0,
+                               atol=1e-9 * np.abs(p.contact_force).max())
+    assert "Floquet harmonics" in ds.attrs["accuracy"]
+    assert list(ds.layer.values) == ["rail"]
+
+
+@pytest.mark.parametrize("change, words", [
+    ("[output]\npoints = [0.0]\n", "points"),
+    ("[spectrum]\nname = \"german_high\"\n", r"\[spectrum\]"),
+    ("[output]\nreceptance = [1.0, 100.0, 10]\n", "receptance"),
+])
+def test_the_scenario_refuses_what_the_sleepers_do_not_compute(tmp_path, change, words):
+    import fourtrack
+    from fourtrack.study.scenario import ScenarioError
+
+    path = tmp_path / "s.toml"
+    path.write_text(EXAMPLE.read_text() + change)
+    with pytest.raises(ScenarioError, match=words):
+        fourtrack.load_scenario(path)
+
+
+def test_the_scenario_refuses_a_rigid_wheel_without_hertz_and_a_harmonic_rail(tmp_path):
+    import fourtrack
+    from fourtrack.study.scenario import ScenarioError
+
+    text = EXAMPLE.read_text()
+    path = tmp_path / "s.toml"
+    path.write_text(text.replace('"bogie_5dof_hertz"', '"bogie_5dof"')
+                    .replace('"bogie_5dof_hertz_paper"', '"bogie_5dof_paper"'))
+    with pytest.raises(ScenarioError, match="no contact springs"):
+        fourtrack.load_scenario(path)
+    path.write_text(text + '[contact]\nmodel = "hertz"\n')
+    fourtrack.load_scenario(path)                       # Hertz's law: accepted
+    dip = text[text.index("[irregularity]"):]
+    path.write_text(text.replace(dip, '[irregularity]\ntype = "harmonic"\nwavelength = 0.1\n'
+                                      'amplitude = 1e-5\n'))
+    with pytest.raises(ScenarioError, match="sleeper-passing"):
+        fourtrack.load_scenario(path)

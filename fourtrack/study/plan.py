@@ -20,6 +20,7 @@ from fourtrack.runtime.passage.simulation import (
     simulate,
     steady_state,
 )
+from fourtrack.runtime.sleepers.track import SleeperTrack
 from fourtrack.study.datasets import (
     CONVENTIONS,
     Step,
@@ -135,7 +136,7 @@ def plan_passages(scenario: Scenario) -> StudyPlan:
     :class:`~fourtrack.runtime.resources.ResourceError` over the memory budget.
     """
     _check_soil_study(scenario)
-    if scenario.contact is not None:
+    if isinstance(scenario.track, SleeperTrack) or scenario.contact is not None:
         return _plan_hertz(scenario)
     if scenario.soil is not None and not isinstance(scenario.irregularity, Harmonic):
         return _plan_on_ground(scenario)    # a harmonic steady state's axis is the same
@@ -191,10 +192,15 @@ def _plan_hertz(scenario: Scenario) -> StudyPlan:
     from fourtrack.runtime.contact.stepping import stepping_bytes
 
     o, c, train = scenario.output, scenario.contact, scenario.train
-    rail = scenario.irregularity if c.rail else None
+    rail = scenario.irregularity if c is None or c.rail else None
     wheels = scenario.wheel_irregularities
     speeds = scenario.speeds
-    dt = c.time_step or min(default_time_step(v, rail, wheels) for v in speeds)
+    if isinstance(scenario.track, SleeperTrack):
+        from fourtrack.runtime.contact.sleepers import TIME_STEP
+
+        dt = c.time_step if c is not None and c.time_step else TIME_STEP
+    else:
+        dt = c.time_step or min(default_time_step(v, rail, wheels) for v in speeds)
     start = min(0.0, *((np.floor(rail.extent[0] / v / dt) - 1) * dt for v in speeds)) \
         if rail is not None else 0.0
     ends = [output_window(scenario)[1]] if rail is not None or o.points else []
@@ -270,7 +276,16 @@ def _passage(scenario: Scenario, step: Step | None,
         tg = _track_on_ground(scenario)
         table = moving_green.stiffness_table(tg)      # the same for every speed
     for v in scenario.speeds:
-        if scenario.contact is not None:
+        if isinstance(scenario.track, SleeperTrack):
+            from fourtrack.runtime.contact.sleepers import sleeper_track_passage
+
+            c = scenario.contact
+            sims.append(sleeper_track_passage(
+                scenario.track, scenario.train, v, scenario.irregularity,
+                law="linear" if c is None else "hertz",
+                coefficient=None if c is None else c.coefficient, g=o.gravity,
+                **plan.time_args))
+        elif scenario.contact is not None:
             from fourtrack.runtime.contact.passage import hertz_passage
 
             c = scenario.contact

@@ -99,6 +99,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from fourtrack.runtime.catalog.models import load_track
 from fourtrack.runtime.contact.hertz import hertz_coefficient
 from fourtrack.runtime.excitation.irregularity import (
     CosineDip,
@@ -106,6 +107,7 @@ from fourtrack.runtime.excitation.irregularity import (
     SampledProfile,
 )
 from fourtrack.runtime.excitation.spectra import Spectrum
+from fourtrack.runtime.sleepers.track import SleeperTrack
 from fourtrack.runtime.track.track import Track
 from fourtrack.runtime.vehicle.formation import list_trains, load_train
 from fourtrack.runtime.vehicle.train import Train, TrainError, Vehicle
@@ -137,7 +139,7 @@ class Scenario:
     list); the JSON output keeps that shape.
     """
 
-    track: Track
+    track: Track | SleeperTrack
     train: Train
     speeds: tuple[float, ...]
     irregularity: CosineDip | Harmonic | SampledProfile
@@ -213,7 +215,7 @@ def scenario_from_dict(data: Mapping, source: str = "<dict>", base: Path | None 
         raise ScenarioError(f"{source}: unknown tables {unknown}; allowed: {', '.join(sorted(TOP_KEYS))}")
 
     t = r.table(data, "track", TRACK_KEYS)
-    track = build(r, "track", lambda: Track.from_catalog(
+    track = build(r, "track", lambda: _track(
         read_model(r, t.get("model"), "track"),
         r.path_or_name(t.get("parameters"), "track", "parameters"),
         read_overrides(r, t, "track")))
@@ -256,14 +258,53 @@ def scenario_from_dict(data: Mapping, source: str = "<dict>", base: Path | None 
     if isinstance(irregularity, Harmonic) and output.f_max is not None:
         raise r.fail("output", "f_max does not apply to a harmonic irregularity (a steady "
                                "state at one frequency)")
+    if isinstance(track, SleeperTrack):
+        _check_on_sleepers(r, data, irregularity, output, spectrum, wheels)
     soil, width = read_soil(r, data, track, output)
     contact = read_contact(r, data, irregularity, "irregularity" in data, spectrum, soil,
                            output)
+    if isinstance(track, SleeperTrack) and contact is None:
+        rigid = [v.module.NAME for v in train.vehicles
+                 if not all(getattr(v.module, "CONTACT_SPRINGS", ()) or (False,))]
+        if rigid:
+            raise r.fail("contact", f"vehicles {sorted(set(rigid))} have no contact springs: "
+                         "on a rail on sleepers give [contact] model = \"hertz\" (their springs "
+                         "from Hertz's law) or vehicles declared with contact springs")
     return Scenario(track=track, train=train, speeds=tuple(speeds), irregularity=irregularity,
                     output=output, source=source, text=text, scalar_speed="speed" in m,
                     spectrum=spectrum, spectrum_band=band, wheel_irregularities=wheels,
                     passage="irregularity" in data or bool(wheels), soil=soil,
                     contact_width=width, contact=contact)
+
+
+def _track(model, parameters, overrides) -> Track | SleeperTrack:
+    """A continuous track, or a rail on sleepers when the model is periodic."""
+    module = load_track(model)
+    cls = SleeperTrack if getattr(module, "PERIODIC", False) else Track
+    return cls.from_catalog(module, parameters, overrides)
+
+
+def _check_on_sleepers(r: Reader, data: Mapping, irregularity, output: Output, spectrum,
+                       wheels) -> None:
+    """What a passage on a rail on sleepers computes: the contact, the wheels, the rail under
+    them, in time over a dip or a sampled profile; everything else is refused by name."""
+    w = "track"
+    if "irregularity" not in data:
+        raise r.fail("irregularity", "a rail on sleepers needs a cosine_dip or sampled "
+                     "irregularity (on a smooth rail: `fourtrack sleeper-passing`)")
+    if isinstance(irregularity, Harmonic):
+        raise r.fail("irregularity", "a harmonic irregularity on the sleepers is a steady "
+                     "state: `fourtrack sleeper-passing ... --wavelength L --amplitude A`")
+    for what, bad in (("[spectrum]", spectrum is not None),
+                      ("[[wheel_irregularities]]", bool(wheels)),
+                      ("[soil]", "soil" in data),
+                      ("[output] points", bool(output.points)),
+                      ("[output] snapshots", bool(output.snapshot_times)),
+                      ("[output] receptance (use `fourtrack receptance rail_on_sleepers`)",
+                       bool(output.receptance_hz))):
+        if bad:
+            raise r.fail(w, f"a rail on sleepers does not take {what} yet: its passage gives "
+                            "the contact forces, the wheels and the rail under them")
 
 
 @dataclass(frozen=True)

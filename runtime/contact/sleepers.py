@@ -37,7 +37,12 @@ from fourtrack.runtime.contact.hertz import linearised_stiffness, solve_forces, 
 from fourtrack.runtime.contact.passage import ContactPassage, ContactPassageError
 from fourtrack.runtime.contact.stepping import block_size, stepping_seconds
 from fourtrack.runtime.contact.vehicles import Newmark, train_matrices
-from fourtrack.runtime.sleepers.impulse import HARMONICS, MEMORY, periodic_impulses
+from fourtrack.runtime.sleepers.impulse import (
+    EPSREL_IMPULSES,
+    HARMONICS,
+    MEMORY,
+    periodic_impulses,
+)
 from fourtrack.runtime.sleepers.passage import F_MAX, sleeper_passing
 from fourtrack.runtime.sleepers.track import SleeperTrack
 from fourtrack.runtime.vehicle.train import Train, Vehicle
@@ -78,26 +83,57 @@ class SleeperTrackPassage(ContactPassage):
         return 0.0            # the springs' law holds exactly at every step
 
 
+def _has_springs(veh: Vehicle) -> bool:
+    springs = getattr(veh.module, "CONTACT_SPRINGS", ())
+    return bool(springs) and all(springs)
+
+
 def _linear_train(train: Train, k_H: np.ndarray) -> Train:
-    """The train with its contact springs set to ``k_H`` (N/m, one per wheel)."""
+    """The train with the contact springs it declares set to ``k_H`` (N/m, one per wheel)."""
     vehicles = []
     for veh, s in zip(train.vehicles, train.wheel_slices, strict=True):
-        over = {f"k_H_{name}": float(k) for name, k in zip(veh.module.WHEELS, k_H[s],
-                                                             strict=True)}
-        vehicles.append(Vehicle(veh.module, veh.parameters.with_overrides(over), veh.position))
+        if _has_springs(veh):
+            over = {f"k_H_{name}": float(k) for name, k in zip(veh.module.WHEELS, k_H[s],
+                                                                 strict=True)}
+            veh = Vehicle(veh.module, veh.parameters.with_overrides(over), veh.position)
+        vehicles.append(veh)
     return Train(tuple(vehicles), train.name)
 
 
+class _SeriesSprings:
+    """A train whose rigid wheels stand on springs ``k_H``: at the contacts ``K_s = K* (I +
+    D K*)^-1``, ``D = diag(1 / k_H)`` on those wheels (the springs in series with the
+    wheels' impedance ``K*``), what the steady state of Hertz's law linearised needs."""
+
+    def __init__(self, train: Train, k_H: np.ndarray):
+        self.train = train
+        rigid = np.concatenate([np.full(veh.module.N_CONTACT, not _has_springs(veh))
+                                for veh in train.vehicles])
+        self.D = np.where(rigid, 1.0 / k_H, 0.0)
+        self.wheel_positions = train.wheel_positions
+        self.n_wheels = train.n_wheels
+
+    def static_wheel_loads(self, g: float = 9.81) -> np.ndarray:
+        return self.train.static_wheel_loads(g)
+
+    def wheel_impedance(self, Omega: np.ndarray) -> np.ndarray:
+        K = self.train.wheel_impedance(Omega)
+        A = np.eye(self.n_wheels) + self.D[:, None] * K
+        return np.linalg.solve(np.swapaxes(A, -1, -2), np.swapaxes(K, -1, -2)).swapaxes(-1, -2)
+
+
 def _contact_springs(train: Train) -> np.ndarray:
-    """Each wheel's contact spring ``k_H`` (N/m); a vehicle without them is refused."""
+    """Each wheel's contact spring ``k_H`` (N/m), for the linear law; a vehicle without
+    them is refused."""
     out = []
     for veh in train.vehicles:
         mod = veh.module
-        if not getattr(mod, "CONTACT_SPRINGS", ()) or not all(mod.CONTACT_SPRINGS):
+        if not _has_springs(veh):
             raise ContactPassageError(
                 f"vehicle {mod.NAME!r} has no contact springs: on the sleepers a rigid wheel "
-                "follows the rail's kinks over every sleeper; use a vehicle declared with "
-                "contact_spring = true (e.g. bogie_5dof_hertz)")
+                "follows the rail's kink over every sleeper (its forces' harmonics never "
+                "decay); use law = 'hertz' with its coefficient (a scenario's [contact]), or "
+                "a vehicle declared with contact_spring = true (e.g. bogie_5dof_hertz)")
         out += [float(veh.params[f"k_H_{name}"]) for name in mod.WHEELS]
     return np.array(out)
 
@@ -106,15 +142,16 @@ def sleeper_track_passage(track: SleeperTrack, train: Train, v: float, irregular
                           law: str = "linear", coefficient=None, t_end: float | None = None,
                           t_start: float | None = None, time_step: float = TIME_STEP,
                           harmonics: int = HARMONICS, memory: float = MEMORY,
-                          f_max: float = F_MAX, g: float = 9.81) -> SleeperTrackPassage:
+                          f_max: float = F_MAX, epsrel: float = EPSREL_IMPULSES,
+                          g: float = 9.81) -> SleeperTrackPassage:
     """The passage of ``train`` at ``v`` (m/s) over ``irregularity`` (``CosineDip``,
     ``SampledProfile`` or None: a smooth rail) on ``track`` (module docstring).
 
     ``law`` ``"linear"`` (the vehicles' contact springs) or ``"hertz"`` (``coefficient``
     ``C_H``, N/m^1.5, one or one per wheel).  ``t_start`` (s) by default one step before the
     leading wheel reaches the irregularity, ``t_end`` when the last wheel is 10 m past it;
-    ``time_step`` (s); ``harmonics`` and ``memory`` (s) of the track's responses; ``f_max``
-    (Hz) of the steady state's harmonics.
+    ``time_step`` (s); ``harmonics``, ``memory`` (s) and ``epsrel`` (their integrals'
+    tolerance) of the track's responses; ``f_max`` (Hz) of the steady state's harmonics.
     """
     where = "sleeper_track_passage"
     checks.instance(where, "track", track, SleeperTrack,
@@ -137,7 +174,10 @@ def sleeper_track_passage(track: SleeperTrack, train: Train, v: float, irregular
     if not (np.isfinite(memory) and 20 * dt <= memory <= 2.0):
         raise ContactPassageError(f"{where}: memory = {memory!r} s must be in "
                                   f"[{20 * dt:.3g}, 2] s (20 steps at least)")
-    k_springs = _contact_springs(train)
+    epsrel = checks.real(where, "epsrel", epsrel, "")
+    if not 1e-8 <= epsrel <= 1e-2:
+        raise ContactPassageError(f"{where}: epsrel = {epsrel!r} must be in [1e-8, 1e-2]")
+    k_springs = _contact_springs(train) if law == "linear" else None
     m, l = train.n_wheels, train.wheel_positions
     P0 = train.static_wheel_loads(g)
     if law == "hertz":
@@ -150,7 +190,9 @@ def sleeper_track_passage(track: SleeperTrack, train: Train, v: float, irregular
                                       "must be > 0 and finite")
         k_H = linearised_stiffness(P0, C_H)
         train = _linear_train(train, k_H)
+        steady_train = _SeriesSprings(train, k_H)
     else:
+        steady_train = train
         C_H, k_H = np.full(m, np.nan), k_springs
     if t_start is None:
         first = irregularity.extent[0] / v if irregularity is not None else 0.0
@@ -173,7 +215,7 @@ def sleeper_track_passage(track: SleeperTrack, train: Train, v: float, irregular
                          (harmonics + 1) * stepping_seconds(n_t, m, L),
                          {"time steps": str(n_t), "wheels": str(m)},
                          "Shorten the passage, use a longer time step or fewer vehicles.")
-    steady = sleeper_passing(track, train, v, f_max=f_max, g=g)
+    steady = sleeper_passing(track, steady_train, v, f_max=f_max, g=g)
     r = np.zeros((n_t, m))
     if irregularity is not None:
         r += irregularity.profile(v * t[:, None] - l[None, :])
@@ -184,7 +226,7 @@ def sleeper_track_passage(track: SleeperTrack, train: Train, v: float, irregular
     u_sp = (phase[:, steady.orders != 0] @ steady.rail[steady.orders != 0]).real
     X_sp = _vehicle_harmonics(mats, steady)                                    # (2Q+1, dofs)
     x_sp = (phase @ X_sp).real
-    imp = periodic_impulses(track, v, l, dt, memory=memory, n_max=harmonics)
+    imp = periodic_impulses(track, v, l, dt, memory=memory, n_max=harmonics, epsrel=epsrel)
     veh = Newmark(mats, dt)
     delta_sp = (static_compression(P0, C_H) if law == "hertz" else 0.0) + N_sp / k_H
     dN, dx, du, comp = _step(imp, veh, r, t, N_sp, delta_sp, P0, C_H, k_H, law)
@@ -207,6 +249,7 @@ def sleeper_track_passage(track: SleeperTrack, train: Train, v: float, irregular
         rail_displacement=rail, layer_displacement=rail[:, None, :], compression=comp,
         irregularity=r, static_load=P0, rail_dead_load=steady.rail[steady.orders == 0][0].real,
         vehicle_dofs=dofs, coefficient=C_H, time_step=dt, track_memory=imp.memory * dt,
+        point_displacement=np.zeros((n_t, 0)), point_dead_load=np.zeros((n_t, 0)),
         snapshots=np.zeros((0, 1, 0)), snapshot_dead_load=np.zeros((0, 1, 0)),
         law=law, harmonics=harmonics, truncation=imp.truncation, memory_cut=imp.cut,
         steady_truncation=steady.truncation)

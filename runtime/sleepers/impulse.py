@@ -24,7 +24,8 @@ are left out (``truncation``: the last kept harmonic's ``sum |h^n|`` relative to
 response's; the harmonics were measured to fall about 3-4x per order on the catalog track
 at 80 m/s: 5.6e-2, 1.7e-2, 4.1e-3, 9.1e-4 for ``n = 1 .. 4``), the sidebands' images (above
 ``pi / dt``, weighed by the hat's spectrum below 0.41 there) are left out, and the
-wavenumber integrals carry their tolerance ``epsrel`` of the point receptance, and the
+wavenumber integrals carry their tolerance ``epsrel`` of the band's largest point
+receptance (at every frequency: the transform sums absolute errors), and the
 responses are cut after ``memory`` (``cut``: the ``sum |h|`` beyond it, within the period,
 relative to the point response's; see :data:`MEMORY`).
 """
@@ -41,8 +42,10 @@ from fourtrack.runtime.sleepers.track import SleeperTrack
 
 #: Default number of Floquet harmonics kept (each side).
 HARMONICS = 4
-#: Default tolerance of the wavenumber integrals (relative to the point receptance).
-EPSREL_IMPULSES = 1e-4
+#: Default tolerance of the wavenumber integrals, relative to the band's largest point
+#: receptance: on a bogie over a dip 1e-3 moved the forces by 7e-6 of their swing against
+#: 1e-5, far below what the harmonics and the memory leave (about 1.5e-3 each).
+EPSREL_IMPULSES = 1e-3
 IMAGES = 2            # spectral images of M folded in on each side of the band
 IMAGE_STRIDE = 16     # the images are smooth and small: every 16th band frequency
 #: Default memory (s) of the responses.  The catalog track's rail has no damping of its own,
@@ -51,8 +54,8 @@ IMAGE_STRIDE = 16     # the images are smooth and small: every 16th band frequen
 #: the response is cut here and what the cut leaves is reported (``cut``).
 MEMORY = 0.1
 #: Measured cost of the wavenumber integrals (s per frequency, 2 cores, 3 wheel offsets, 8
-#: harmonics): 5-9 ms in the band to 5 kHz, 20-30 ms for the images.
-SECONDS_PER_FREQUENCY = 8e-3
+#: harmonics, at the default tolerance): 3.2 ms, the band's and the images' together.
+SECONDS_PER_FREQUENCY = 3.5e-3
 
 
 @dataclass(frozen=True)
@@ -62,7 +65,7 @@ class PeriodicImpulses:
     ContactImpulses`); ``phase[n, i] = exp(-i 2 pi n l_i / d)``; ``sleeper_frequency``
     ``v / d`` (Hz); ``wrap``, ``cut`` as for the continuous track; ``truncation`` the last
     harmonic's size (module docstring); ``quadrature_error`` the integrals' largest estimated
-    error relative to the point receptance."""
+    error relative to the band's largest point receptance."""
 
     h: np.ndarray
     pairs: np.ndarray
@@ -159,12 +162,15 @@ def _responses(track, v, xis, n_max, n_p, dt, epsrel):
                                        for p in range(-IMAGES, IMAGES + 1) if p]))
     orders = [n for n in range(-n_max, n_max + 1) if n]
     col = {0: 0, **{n: 1 + i for i, n in enumerate(orders)}}
+    # the inverse transform sums absolute errors: every frequency's tolerance is measured
+    # against the largest point receptance of the band (at rest, exact: close to the moving
+    # one), not its own, which is 20-100x smaller at the band's top and beyond
+    peak = float(np.abs(track.receptance(half[1:] * dOmega, 0.0)).max())
     band = harmonic_transfer(track.module, track.params, half * dOmega, v, xis, orders,
-                             epsrel=epsrel)
+                             epsrel=epsrel, scale=peak)
     far = harmonic_transfer(track.module, track.params, images * dOmega, v, xis, (),
-                            epsrel=epsrel)
-    scale = np.abs(band.values[:, xis == 0, 0]).max(axis=1)
-    err = float(np.max(band.error / scale))
+                            epsrel=epsrel, scale=peak)
+    err = float(max(band.error.max(), far.error.max()) / peak)
 
     def spectrum(q, n, table, where):
         """``A^(n)`` at signed indices ``q`` from the values at ``|q|`` (negative ones:

@@ -179,7 +179,8 @@ def _transfer_integrands(module, params, Omega, v, k, orders):
 
 
 def harmonic_transfer(module: ModuleType, params: Mapping[str, float], Omega: np.ndarray,
-                      v: float, xis, orders, epsrel: float = EPSREL) -> MovingResponse:
+                      v: float, xis, orders, epsrel: float = EPSREL,
+                      scale: float | None = None) -> MovingResponse:
     """The Floquet harmonics between two points riding together: a force ``F exp(i Omega
     t)`` passing ``x0`` at ``t = 0`` at ``v``, the rail at ``x0 + xi + v t`` moves
 
@@ -195,7 +196,9 @@ def harmonic_transfer(module: ModuleType, params: Mapping[str, float], Omega: np
 
     Accuracy: ``M(0)`` as :func:`moving_response` (over the whole line); everything else by
     Filon panels (:func:`~fourtrack.runtime.sleepers.quadrature.integrate_oscillating`) on
-    ``|k| <= K``, tolerance ``epsrel`` of ``|M(0)|`` at that frequency, with the cut tails
+    ``|k| <= K``, tolerance ``epsrel`` of ``|M(0)|`` at that frequency (or of ``scale``,
+    m/N, where that is larger: what an inverse transform over the frequencies sums is an
+    absolute error), with the cut tails
     bounded (``M``'s, ``~ c / k^2`` and oscillating, by ``2 |f(K)| / |xi|``; the ``S_n``'s,
     decaying at least like ``1/k^2``, by ``K |f(K)|``) and added to ``error``.
     """
@@ -214,7 +217,8 @@ def harmonic_transfer(module: ModuleType, params: Mapping[str, float], Omega: np
     point = integrate_real_line(
         lambda index, k: _transfer_integrands(module, params, Omega[index], v, k, ()),
         Omega.size, 2 * np.pi / d, epsrel=epsrel / 2, max_pairs=pairs * ncol)
-    scale = np.abs(point.values[:, 0])
+    size = np.abs(point.values[:, 0])
+    scale = size if scale is None else np.maximum(size, float(scale))
     # everything else on Filon panels in k (exact for xi = 0 too: the weights are then
     # Kronrod's), tolerance measured against the point receptance
     reach = (2 * max((abs(n) for n in orders), default=0) + 4) * 2 * np.pi / d

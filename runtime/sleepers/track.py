@@ -52,6 +52,11 @@ class SleeperTrack:
                 "value > 0 (N s/m): undamped, the waves of a pass band never decay and the "
                 "response is not defined")
 
+    @property
+    def layers(self) -> tuple[str, ...]:
+        """The continuous layers: the rail alone (the supports are point bodies)."""
+        return ("rail",)
+
     @classmethod
     def from_catalog(cls, model: str | Path | ModuleType, parameters,
                      overrides: dict | None = None) -> SleeperTrack:
