@@ -101,6 +101,23 @@ def test_hertz_law_differs_from_the_springs_like_the_square_of_the_force():
     assert abs(ratios[1] / ratios[0] - 1) < 0.2, ratios
 
 
+def test_a_sampled_profile_of_the_dip_gives_the_dip_passage():
+    # the same dip as samples 1 cm apart, linear between them: its curvature sits at the
+    # samples (passed at v / dx = 8 kHz, above the band), the rest of the profile is the dip's
+    # to 6e-5 of its depth; measured 1.5e-3 of the force swing
+    from fourtrack.runtime.excitation.irregularity import SampledProfile
+
+    dip = CosineDip(start=1.0, length=2.0, depth=3e-4)
+    x = 1.0 + 0.01 * np.arange(201)
+    samples = SampledProfile(x0=1.0, dx=0.01, values=dip.profile(x))
+    kw = dict(t_end=0.08, memory=0.04, harmonics=2)
+    a = sleeper_track_passage(TRACK, Train([BOGIE]), V, dip, **kw)
+    b = sleeper_track_passage(TRACK, Train([BOGIE]), V, samples, **kw)
+    swing = np.abs(a.contact_force).max()
+    assert swing > 8e3
+    assert np.abs(b.contact_force - a.contact_force).max() < 5e-3 * swing
+
+
 def test_a_deep_dip_lifts_the_wheels_and_never_pulls():
     C_H = hertz_coefficient(0.46, 0.3)
     dip = CosineDip(start=1.0, length=1.0, depth=3e-3)

@@ -49,6 +49,9 @@ from fourtrack.runtime.vehicle.train import Train, Vehicle
 
 #: Default time step (s): the band to 5 kHz holds the wheels' contact resonance (1-2 kHz).
 TIME_STEP = 1e-4
+#: Tolerance of the steady state's wavenumber integrals: on the bogie at 80 m/s its forces
+#: moved by less than 0.01 N against 1e-5 (their truncation leaves tens of newtons).
+EPSREL_STEADY = 1e-4
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -215,7 +218,7 @@ def sleeper_track_passage(track: SleeperTrack, train: Train, v: float, irregular
                          (harmonics + 1) * stepping_seconds(n_t, m, L),
                          {"time steps": str(n_t), "wheels": str(m)},
                          "Shorten the passage, use a longer time step or fewer vehicles.")
-    steady = sleeper_passing(track, steady_train, v, f_max=f_max, g=g)
+    steady = sleeper_passing(track, steady_train, v, f_max=f_max, g=g, epsrel=EPSREL_STEADY)
     r = np.zeros((n_t, m))
     if irregularity is not None:
         r += irregularity.profile(v * t[:, None] - l[None, :])
