@@ -209,10 +209,11 @@ class BogieOnFiniteRail(MovingFiniteRail):
         return M, C, K
 
     def passage(self, q: dict, v: float, x_start: float, bays: int, sub: int = 16,
-                g: float = 9.81, irregularity=None):
+                g: float = 9.81, irregularity=None, points=()):
         """Contact forces ``(t, N (steps, 2))`` from the static state with wheel 1 at
         ``x_start`` (m) for ``bays`` bays; ``t = 0`` when wheel 1 is at ``x = 0``.
-        ``irregularity(x)``: the rail's depression (m) under a wheel at ``x``."""
+        ``irregularity(x)``: the rail's depression (m) under a wheel at ``x``.  With
+        ``points`` (nodes, m) also the rail's total deflection there, ``(steps, n)``."""
         dw = (lambda x: 0.0 * x) if irregularity is None else irregularity
         from scipy.sparse.linalg import splu
 
@@ -237,7 +238,8 @@ class BogieOnFiniteRail(MovingFiniteRail):
         uv, ua = np.zeros(self.n), np.zeros(self.n)
         yv, ya = np.zeros(5), np.zeros(5)
         steps = bays * self.per_bay * sub
-        ts, Ns = [], []
+        ts, Ns, Ws = [], [], []
+        nodes = [self.node(xp) for xp in points]
         for i in range(1, steps + 1):
             x = x_start + v * dt * i
             loads = [self._load(x - li) for li in l]
@@ -258,4 +260,7 @@ class BogieOnFiniteRail(MovingFiniteRail):
             u, y = new_u, new_y
             ts.append(x / v)
             Ns.append(N)
+            Ws.append([u[2 * n] for n in nodes])
+        if points:
+            return np.array(ts), np.array(Ns), np.array(Ws)
         return np.array(ts), np.array(Ns)

@@ -28,6 +28,7 @@ TRACK = SleeperTrack.from_catalog("rail_on_sleepers", "rail_on_sleepers_uic60")
 D = TRACK.spacing
 BOGIE = Vehicle.from_catalog("bogie_5dof_hertz", "bogie_5dof_hertz_paper")
 V = 80.0
+POINTS = (5 * D, 5.5 * D)           # over the sixth sleeper and mid-span after it, in the dip
 
 
 def _low_pass(x: np.ndarray, dt: float, f_cut: float) -> np.ndarray:
@@ -40,13 +41,14 @@ def _low_pass(x: np.ndarray, dt: float, f_cut: float) -> np.ndarray:
 def dip_passage():
     dip = CosineDip(start=2.0, length=2.0, depth=3e-4)
     fe = BogieOnFiniteRail(dict(TRACK.params), n_bays=90, per_bay=24)
-    t_fe, N_fe = fe.passage(dict(BOGIE.params), V, -18 * D, 44, sub=8, irregularity=dip.profile)
-    ours = sleeper_track_passage(TRACK, Train([BOGIE]), V, dip, t_end=t_fe[-1])
-    return dip, t_fe, N_fe, ours
+    t_fe, N_fe, W_fe = fe.passage(dict(BOGIE.params), V, -18 * D, 44, sub=8,
+                                  irregularity=dip.profile, points=POINTS)
+    ours = sleeper_track_passage(TRACK, Train([BOGIE]), V, dip, t_end=t_fe[-1], points=POINTS)
+    return dip, t_fe, N_fe, ours, W_fe
 
 
 def test_dip_on_sleepers_against_the_time_domain_finite_element_rail(dip_passage):
-    dip, t_fe, N_fe, p = dip_passage
+    dip, t_fe, N_fe, p, _ = dip_passage
     t = p.time
     sel = t > 0.0                       # the FE model has long left its static start
     ref = np.stack([np.interp(t[sel], t_fe, N_fe[:, j]) for j in range(2)], axis=-1)
@@ -61,6 +63,44 @@ def test_dip_on_sleepers_against_the_time_domain_finite_element_rail(dip_passage
     # the dip matters: its forces are several times the sleeper-passing ones
     assert np.all(swing > 8e3)
     np.testing.assert_allclose(ours.mean(axis=0), p.static_load, rtol=2e-2)
+
+
+def test_fixed_points_over_a_sleeper_and_at_mid_span_against_the_finite_element_rail(
+        dip_passage):
+    dip, t_fe, N_fe, p, W_fe = dip_passage
+    t = p.time
+    total = p.point_displacement + p.point_dead_load
+    # computed while the train is within 10 m of the points: here from the start to 0.19 s
+    near = np.all(np.isfinite(total), axis=1)
+    assert near[:1900].all() and not near.all()
+    ref = np.stack([np.interp(t, t_fe, W_fe[:, j]) for j in range(2)], axis=-1)
+    a, b = (_low_pass(x[near], p.time_step, 1600.0)[200:-200] for x in (total, ref))
+    peak = np.abs(b).max(axis=0)
+    # measured 2.3e-4 over the sleeper and 9.4e-4 at mid-span (1.2-1.3 mm peaks, the dead
+    # load included)
+    assert np.all(np.abs(a - b).max(axis=0) < 3e-3 * peak)
+    # mid-span bends more than over the sleeper under the passing wheels
+    assert b[:, 1].max() > b[:, 0].max()
+
+
+def test_the_dead_load_at_a_fixed_point_is_the_moving_load_profile(dip_passage):
+    # a second method: the deflection around a constant load moving over the sleepers, by
+    # the moving-frame integral (runtime/sleepers/moving.py), summed over the two wheels
+    from fourtrack.runtime.sleepers.moving import moving_response
+
+    p = dip_passage[3]
+    for s in (400, 700, 1000, 1300):
+        t = p.time[s]
+        expect = 0.0
+        for li, P in zip(p.positions, p.static_load, strict=True):
+            x_load = V * t - li
+            x0 = x_load % D
+            out = moving_response(TRACK.module, TRACK.params, [0.0], V, x0s=(x0,),
+                                  xis=tuple(xp - x_load for xp in POINTS), epsrel=1e-8)
+            expect = expect + P * out.values[0].real
+        # measured within 1.2e-4 of the peak (the passage's hat and memory)
+        np.testing.assert_allclose(p.point_dead_load[s], expect, rtol=0,
+                                   atol=1e-3 * np.nanmax(np.abs(p.point_dead_load)))
 
 
 def test_the_reported_approximations_are_small(dip_passage):
@@ -187,7 +227,7 @@ def test_the_scenario_runs_the_passage_on_the_sleepers():
 
 
 @pytest.mark.parametrize("change, words", [
-    ("[output]\npoints = [0.0]\n", "points"),
+    ("[output]\nsnapshot_times = [0.0]\nsnapshot_x = [0.0, 1.0, 11]\n", "snapshots"),
     ("[spectrum]\nname = \"german_high\"\n", r"\[spectrum\]"),
     ("[output]\nreceptance = [1.0, 100.0, 10]\n", "receptance"),
 ])
@@ -196,7 +236,10 @@ def test_the_scenario_refuses_what_the_sleepers_do_not_compute(tmp_path, change,
     from fourtrack.study.scenario import ScenarioError
 
     path = tmp_path / "s.toml"
-    path.write_text(EXAMPLE.read_text() + change)
+    text = EXAMPLE.read_text()
+    # keys of [output] go into the example's own table
+    path.write_text(text.replace("[output]\n", change) if change.startswith("[output]")
+                    else text + change)
     with pytest.raises(ScenarioError, match=words):
         fourtrack.load_scenario(path)
 

@@ -284,7 +284,7 @@ def _passage(scenario: Scenario, step: Step | None,
                 scenario.track, scenario.train, v, scenario.irregularity,
                 law="linear" if c is None else "hertz",
                 coefficient=None if c is None else c.coefficient, g=o.gravity,
-                **plan.time_args))
+                points=o.points, point_margin=o.point_margin, **plan.time_args))
         elif scenario.contact is not None:
             from fourtrack.runtime.contact.passage import hertz_passage
 

@@ -287,7 +287,8 @@ def _track(model, parameters, overrides) -> Track | SleeperTrack:
 def _check_on_sleepers(r: Reader, data: Mapping, irregularity, output: Output, spectrum,
                        wheels) -> None:
     """What a passage on a rail on sleepers computes: the contact, the wheels, the rail under
-    them, in time over a dip or a sampled profile; everything else is refused by name."""
+    them and at fixed points, in time over a dip or a sampled profile; everything else is
+    refused by name."""
     w = "track"
     if "irregularity" not in data:
         raise r.fail("irregularity", "a rail on sleepers needs a cosine_dip or sampled "
@@ -298,13 +299,13 @@ def _check_on_sleepers(r: Reader, data: Mapping, irregularity, output: Output, s
     for what, bad in (("[spectrum]", spectrum is not None),
                       ("[[wheel_irregularities]]", bool(wheels)),
                       ("[soil]", "soil" in data),
-                      ("[output] points", bool(output.points)),
                       ("[output] snapshots", bool(output.snapshot_times)),
                       ("[output] receptance (use `fourtrack receptance rail_on_sleepers`)",
                        bool(output.receptance_hz))):
         if bad:
             raise r.fail(w, f"a rail on sleepers does not take {what} yet: its passage gives "
-                            "the contact forces, the wheels and the rail under them")
+                            "the contact forces, the wheels, the rail under them and at fixed "
+                            "points")
 
 
 @dataclass(frozen=True)

@@ -35,6 +35,7 @@ import numpy as np
 from fourtrack.runtime import checks, resources
 from fourtrack.runtime.contact.hertz import linearised_stiffness, solve_forces, static_compression
 from fourtrack.runtime.contact.passage import ContactPassage, ContactPassageError
+from fourtrack.runtime.contact.sleeper_points import point_histories
 from fourtrack.runtime.contact.stepping import block_size, stepping_seconds
 from fourtrack.runtime.contact.vehicles import Newmark, train_matrices
 from fourtrack.runtime.sleepers.impulse import (
@@ -52,6 +53,9 @@ TIME_STEP = 1e-4
 #: Tolerance of the steady state's wavenumber integrals: on the bogie at 80 m/s its forces
 #: moved by less than 0.01 N against 1e-5 (their truncation leaves tens of newtons).
 EPSREL_STEADY = 1e-4
+#: The most fixed points of one passage (each costs the responses at every position a wheel
+#: passes: about a second a wheel).
+MAX_POINTS = 20
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -146,7 +150,8 @@ def sleeper_track_passage(track: SleeperTrack, train: Train, v: float, irregular
                           t_start: float | None = None, time_step: float = TIME_STEP,
                           harmonics: int = HARMONICS, memory: float = MEMORY,
                           f_max: float = F_MAX, epsrel: float = EPSREL_IMPULSES,
-                          g: float = 9.81) -> SleeperTrackPassage:
+                          g: float = 9.81, points=(),
+                          point_margin: float = 10.0) -> SleeperTrackPassage:
     """The passage of ``train`` at ``v`` (m/s) over ``irregularity`` (``CosineDip``,
     ``SampledProfile`` or None: a smooth rail) on ``track`` (module docstring).
 
@@ -154,7 +159,10 @@ def sleeper_track_passage(track: SleeperTrack, train: Train, v: float, irregular
     ``C_H``, N/m^1.5, one or one per wheel).  ``t_start`` (s) by default one step before the
     leading wheel reaches the irregularity, ``t_end`` when the last wheel is 10 m past it;
     ``time_step`` (s); ``harmonics``, ``memory`` (s) and ``epsrel`` (their integrals'
-    tolerance) of the track's responses; ``f_max`` (Hz) of the steady state's harmonics.
+    tolerance) of the track's responses; ``f_max`` (Hz) of the steady state's harmonics;
+    ``points`` (m) fixed positions where the rail's history is wanted while the train is
+    within ``point_margin`` (m) (:mod:`~fourtrack.runtime.contact.sleeper_points`; ``x = n d``
+    over a sleeper, ``n d + d / 2`` at mid-span).
     """
     where = "sleeper_track_passage"
     checks.instance(where, "track", track, SleeperTrack,
@@ -180,6 +188,14 @@ def sleeper_track_passage(track: SleeperTrack, train: Train, v: float, irregular
     epsrel = checks.real(where, "epsrel", epsrel, "")
     if not 1e-8 <= epsrel <= 1e-2:
         raise ContactPassageError(f"{where}: epsrel = {epsrel!r} must be in [1e-8, 1e-2]")
+    points = np.atleast_1d(np.asarray(points, dtype=float))
+    if points.ndim != 1 or points.size > MAX_POINTS or not np.all(np.isfinite(points)):
+        raise ContactPassageError(f"{where}: points = {points.tolist()!r} m: give at most "
+                                  f"{MAX_POINTS} finite positions")
+    point_margin = checks.real(where, "point_margin", point_margin, "m")
+    if not 0 < point_margin <= 1e3:
+        raise ContactPassageError(f"{where}: point_margin = {point_margin!r} m must be in "
+                                  "(0, 1000] m")
     k_springs = _contact_springs(train) if law == "linear" else None
     m, l = train.n_wheels, train.wheel_positions
     P0 = train.static_wheel_loads(g)
@@ -247,12 +263,25 @@ def sleeper_track_passage(track: SleeperTrack, train: Train, v: float, irregular
             if r_free + j not in keep:
                 out[:, r_free + j] = rail[:, s.start + j] + r[:, s.start + j]
         dofs.append(out)
+    total = N_sp + dN
+
+    def force_at(ts: np.ndarray) -> np.ndarray:
+        """The dynamic forces at step times ``ts``: the steady ones before the start."""
+        i = np.round((ts - t[0]) / dt).astype(int)
+        out = (np.exp(2j * np.pi * np.outer(ts / steady.period, steady.orders))
+               @ steady.force).real
+        inside = i >= 0
+        out[inside] = total[i[inside]]
+        return out
+
+    p_dyn, p_dead = point_histories(track, v, l, t, force_at, P0, points, imp.memory * dt,
+                                    point_margin)
     return SleeperTrackPassage(
-        time=t, positions=l, contact_force=N_sp + dN, wheel_displacement=wheel,
+        time=t, positions=l, contact_force=total, wheel_displacement=wheel,
         rail_displacement=rail, layer_displacement=rail[:, None, :], compression=comp,
         irregularity=r, static_load=P0, rail_dead_load=steady.rail[steady.orders == 0][0].real,
         vehicle_dofs=dofs, coefficient=C_H, time_step=dt, track_memory=imp.memory * dt,
-        point_displacement=np.zeros((n_t, 0)), point_dead_load=np.zeros((n_t, 0)),
+        points=points, point_displacement=p_dyn, point_dead_load=p_dead,
         snapshots=np.zeros((0, 1, 0)), snapshot_dead_load=np.zeros((0, 1, 0)),
         law=law, harmonics=harmonics, truncation=imp.truncation, memory_cut=imp.cut,
         steady_truncation=steady.truncation)

@@ -87,29 +87,36 @@ def transfer_at_rest(w: RailWaves, x0: float, x: np.ndarray) -> np.ndarray:
     A field point ``m >= 1`` bays to the right adds ``z^m`` to the integrand: the Floquet
     residues gain ``r^m`` and the free rail's cancel the direct term as in the first bay.  A
     field point to the left of the force is turned into one to its right by reciprocity and a
-    shift by whole bays (the supports are identical)."""
+    shift by whole bays (the supports are identical); the field point then never lies left
+    of the load in its bay, so the direct term of :func:`receptance_at_rest` vanishes.  All
+    field points at once (a fixed point's history needs thousands)."""
     d = w.d
     x = np.atleast_1d(np.asarray(x, dtype=float))
-    out = np.empty(w.K_s.shape + x.shape, dtype=complex)
+    left = x < x0
+    m0 = np.floor(x / d)
+    load = np.where(left, x - m0 * d, x0)
+    field = np.where(left, x0 - m0 * d, x)
+    m = np.floor(field / d)
+    fb = np.clip(field - m * d, 0.0, d)
+    # the load's position in its bay is x0 for every field point to its right, the field's
+    # for every one to its left: each lattice sum is needed at about half the points
+    u_load, i_load = np.unique(np.round(load, 12), return_inverse=True)
+    u_field, i_field = np.unique(np.round(fb, 12), return_inverse=True)
     roots = floquet_roots(w)
-    for j, xj in enumerate(x):
-        if xj < x0:
-            # reciprocity, then shift both points right by whole bays: force in bay 0 at xb
-            m = int(np.floor(xj / d))
-            xb = xj - m * d
-            load, field = xb, x0 - m * d
-        else:
-            load, field = x0, xj
-        m = int(np.floor(field / d))
-        fb = field - m * d
-        if m == 0:
-            out[..., j] = receptance_at_rest(w, load, fb)
-            continue
-        total = np.zeros(w.K_s.shape, dtype=complex)
-        for r, dG in zip(roots.r, roots.dG, strict=True):
-            total += w.lattice(r, load) * r**m * w.lattice(1 / r, fb) / (r * w.K_s * dG)
-        out[..., j] = -w.K_s * total
-    return out
+    total = np.zeros(w.K_s.shape + x.shape, dtype=complex)
+    for r, dG in zip(roots.r, roots.dG, strict=True):
+        total += (_lattices(w, r, u_load)[..., i_load] * r[..., None] ** m
+                  * _lattices(w, 1 / r, u_field)[..., i_field] / (r * w.K_s * dG)[..., None])
+    return -w.K_s[..., None] * total
+
+
+def _lattices(w: RailWaves, z: np.ndarray, xs: np.ndarray) -> np.ndarray:
+    """``S(z; x0)`` of :meth:`~fourtrack.runtime.sleepers.green.RailWaves.lattice` for every
+    ``x0`` of ``xs`` (in ``[0, d]``): ``(..., len(xs))``."""
+    a, beta, q = (c[..., None] for c in (w.a, w.beta, w.q))
+    zz = z[None, ..., None]
+    return np.sum(a * (np.exp(-beta * xs) / (1 - q * zz) + np.exp(-beta * (w.d - xs)) / (zz - q)),
+                  axis=0)
 
 
 def propagation_constants(w: RailWaves) -> np.ndarray:
