@@ -177,6 +177,9 @@ def test_a_deep_dip_lifts_the_wheels_and_never_pulls():
     (dict(time_step=1e-2), "time_step = 0.01"),
     (dict(harmonics=-1), "harmonics = -1"),
     (dict(memory=1e-4), "memory = 0.0001"),
+    (dict(t_end=float("inf")), "t_end = inf"),
+    (dict(points=[0.0, float("nan")]), "points"),
+    (dict(irregularity="dip"), "irregularity = str"),
 ])
 def test_refusals_name_the_value(kwargs, words):
     args = dict(v=V, irregularity=None, t_end=0.01) | kwargs

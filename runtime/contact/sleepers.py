@@ -38,6 +38,7 @@ from fourtrack.runtime.contact.passage import ContactPassage, ContactPassageErro
 from fourtrack.runtime.contact.sleeper_points import point_histories
 from fourtrack.runtime.contact.stepping import block_size, stepping_seconds
 from fourtrack.runtime.contact.vehicles import Newmark, train_matrices
+from fourtrack.runtime.excitation.irregularity import CosineDip, SampledProfile
 from fourtrack.runtime.sleepers.impulse import (
     EPSREL_IMPULSES,
     HARMONICS,
@@ -173,6 +174,11 @@ def sleeper_track_passage(track: SleeperTrack, train: Train, v: float, irregular
     if not (np.isfinite(v) and v > 0):
         raise ContactPassageError(f"{where}: speed v = {v!r} m/s must be > 0 and finite")
     track._check_speed(where, v)
+    if irregularity is not None and not isinstance(irregularity, CosineDip | SampledProfile):
+        raise ContactPassageError(
+            f"{where}: irregularity = {type(irregularity).__name__}; give a CosineDip, a "
+            "SampledProfile or None (a harmonic one is a steady state: sleeper_passing(..., "
+            "irregularity=Harmonic(...)))")
     if law not in ("linear", "hertz"):
         raise ContactPassageError(f"{where}: law = {law!r}; allowed: 'linear', 'hertz'")
     dt = checks.real(where, "time_step", time_step, "s")
@@ -219,11 +225,12 @@ def sleeper_track_passage(track: SleeperTrack, train: Train, v: float, irregular
     if t_end is None:
         last = irregularity.extent[1] if irregularity is not None else 0.0
         t_end = (last + l[-1] + 10.0) / v
-    if not t_end > t_start:
-        raise ContactPassageError(f"{where}: t_end = {t_end!r} s must be after the start, "
-                                  f"{t_start:g} s")
+    t_start = checks.real(where, "t_start", t_start, "s")
+    t_end = checks.real(where, "t_end", t_end, "s")
+    if not (np.isfinite(t_start) and np.isfinite(t_end) and t_end > t_start):
+        raise ContactPassageError(f"{where}: t_end = {t_end!r} s must be finite and after "
+                                  f"the start, t_start = {t_start!r} s")
     n_t = int(np.ceil((t_end - t_start) / dt - 1e-9)) + 1
-    t = t_start + dt * np.arange(n_t)
     L = int(np.ceil(memory / dt))
     resources.check("the passage on sleepers", resources.BASELINE
                     + 16.0 * (harmonics + 1) * (n_t + 4 * L) * m * (m + 1)
@@ -234,6 +241,7 @@ def sleeper_track_passage(track: SleeperTrack, train: Train, v: float, irregular
                          (harmonics + 1) * stepping_seconds(n_t, m, L),
                          {"time steps": str(n_t), "wheels": str(m)},
                          "Shorten the passage, use a longer time step or fewer vehicles.")
+    t = t_start + dt * np.arange(n_t)
     steady = sleeper_passing(track, steady_train, v, f_max=f_max, g=g, epsrel=EPSREL_STEADY)
     r = np.zeros((n_t, m))
     if irregularity is not None:
