@@ -32,9 +32,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from fourtrack.runtime import resources
+from fourtrack.runtime.hat import IMAGES, hat_weights
 from fourtrack.runtime.track.track import Track
 
-IMAGES = 2                 # spectral images folded in on each side of the band
 MAX_MEMORY = 10.0          # s: a track that rings longer is refused (too lightly damped)
 
 
@@ -146,17 +146,6 @@ IMAGE_STRIDE = 4    # the images (beyond the band) are smooth and small: every 4
 CHUNK = 4096        # frequencies at a time (the Green's functions' memory)
 
 
-def _weights(idx: np.ndarray, n_p: int, p: int) -> np.ndarray:
-    """The hat's spectrum ``sinc^2(Omega dt / 2)`` at the frequency indices ``idx`` of image
-    ``p``; the outermost images tapered so that the folded spectrum stays continuous at the
-    band's edges (cut abruptly, its jump there leaves a ``1/k`` tail in ``h``; the two tapers
-    add up to one image)."""
-    lam = np.sinc(idx / n_p) ** 2                 # numpy's sinc is sin(pi x) / (pi x)
-    if abs(p) == IMAGES:
-        lam = lam * 0.5 * (1 + np.cos(np.pi * (np.abs(idx) / n_p - IMAGES + 0.5)))
-    return lam
-
-
 def _greens(track: Track, v: float, xi: np.ndarray, layers: int, idx: np.ndarray,
             dOmega: float) -> np.ndarray:
     """``G_layer(xi, idx dOmega)`` for integer ``idx`` of either sign (negative frequencies
@@ -177,14 +166,14 @@ def _folded(track: Track, v: float, xi: np.ndarray, layers: int, n_p: int,
     them by at most 0.41 and the receptance is a small fraction of its peak)."""
     dOmega = 2 * np.pi / (n_p * dt)
     q = np.arange(n_p // 2 + 1)
-    out = _greens(track, v, xi, layers, q, dOmega) * _weights(q, n_p, 0)[None, :, None]
+    out = _greens(track, v, xi, layers, q, dOmega) * hat_weights(q, n_p, 0)[None, :, None]
     qc = np.unique(np.append(q[::IMAGE_STRIDE], q[-1]))
     images = np.zeros((layers, qc.size, xi.size), dtype=complex)
     for p in range(-IMAGES, IMAGES + 1):
         if p:
             idx = qc + p * n_p
             images += _greens(track, v, xi, layers, idx, dOmega) \
-                * _weights(idx, n_p, p)[None, :, None]
+                * hat_weights(idx, n_p, p)[None, :, None]
     i0 = np.minimum(np.searchsorted(qc, q, side="right") - 1, qc.size - 2)
     frac = ((q - qc[i0]) / (qc[i0 + 1] - qc[i0]))[None, :, None]
     out += (1 - frac) * images[:, i0] + frac * images[:, i0 + 1]

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from fourtrack.runtime import resources
-from fourtrack.runtime.contact.impulse import IMAGES, _weights
+from fourtrack.runtime.hat import IMAGES, hat_weights
 from fourtrack.runtime.sleepers.green import rail_waves
 from fourtrack.runtime.sleepers.rest import transfer_at_rest
 from fourtrack.runtime.sleepers.track import SleeperTrack
@@ -34,6 +34,9 @@ CHUNK = 512
 #: The hat's images beyond the band on every 16th frequency (every 4th at the contacts;
 #: measured here: the dead load at a point moved by 1e-6 of its peak between the two).
 POINT_IMAGE_STRIDE = 16
+#: Measured cost (s) per source step and frequency, 2 cores: two points of a bogie's passage
+#: (2 x 2 x 2937 source steps, 1253 frequencies) took 2.4 s.
+SECONDS_PER_SOURCE = 1.8e-7
 
 
 def point_histories(track: SleeperTrack, v: float, positions: np.ndarray, time: np.ndarray,
@@ -53,8 +56,15 @@ def point_histories(track: SleeperTrack, v: float, positions: np.ndarray, time: 
     L = max(int(np.ceil(memory / dt)), 16)
     n_p = 2 * L
     last = positions[-1]
-    for p_i, xp in enumerate(points):
-        span = np.nonzero(((xp - margin) / v <= time) & (time <= (xp + last + margin) / v))[0]
+    spans = [np.nonzero(((xp - margin) / v <= time) & (time <= (xp + last + margin) / v))[0]
+             for xp in points]
+    n_freq = n_p // 2 + 1 + 2 * IMAGES * (n_p // 2 // POINT_IMAGE_STRIDE + 1)
+    resources.check_time("the rail at fixed points on the sleepers", SECONDS_PER_SOURCE
+                         * n_freq * m * sum(s.size + L for s in spans if s.size),
+                         {"points": str(points.size), "wheels": str(m),
+                          "memory": f"{L} steps"},
+                         "Use fewer fixed points, a smaller margin or a shorter memory.")
+    for p_i, (xp, span) in enumerate(zip(points, spans, strict=True)):
         if not span.size:
             continue
         s0, s1 = span[0], span[-1] + 1
@@ -91,13 +101,13 @@ def _responses(track: SleeperTrack, xp: float, sources: np.ndarray, n_p: int,
     dOmega = 2 * np.pi / (n_p * dt)
     q = np.arange(n_p // 2 + 1)
     qc = np.unique(np.append(q[::POINT_IMAGE_STRIDE], q[-1]))
-    band = _transfer(track, x0, field, np.maximum(q, 1e-6) * dOmega) * _weights(q, n_p, 0)[:, None]
+    band = _transfer(track, x0, field, np.maximum(q, 1e-6) * dOmega) * hat_weights(q, n_p, 0)[:, None]
     images = np.zeros((qc.size, field.size), dtype=complex)
     for p in range(-IMAGES, IMAGES + 1):
         if p:
             idx = qc + p * n_p
             A = _transfer(track, x0, field, np.abs(idx) * dOmega)
-            images += np.where((idx < 0)[:, None], np.conj(A), A) * _weights(idx, n_p, p)[:, None]
+            images += np.where((idx < 0)[:, None], np.conj(A), A) * hat_weights(idx, n_p, p)[:, None]
     i0 = np.minimum(np.searchsorted(qc, q, side="right") - 1, qc.size - 2)
     frac = ((q - qc[i0]) / (qc[i0 + 1] - qc[i0]))[:, None]
     band += (1 - frac) * images[i0] + frac * images[i0 + 1]

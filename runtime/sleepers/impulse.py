@@ -9,7 +9,7 @@ M delta_n0 + exp(-i 2 pi n l_i / d) S_n``), so for any force history::
 
 the track is linear and periodic in time (a wheel meets the same rail one bay later), not
 time-invariant.  With the forces linear between the steps ``t_s = s dt`` (the hat of
-:mod:`~fourtrack.runtime.contact.impulse`) the rail at the steps is exactly
+:mod:`~fourtrack.runtime.hat`) the rail at the steps is exactly
 
     u_i[s] = Re sum_{n >= 0} c_n exp(i n Omega_d t_s) sum_j sum_k h_ij^n[k] N_j[s - k],
 
@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fourtrack.runtime import resources
+from fourtrack.runtime.hat import IMAGES, hat_weights
 from fourtrack.runtime.sleepers.moving import harmonic_transfer
 from fourtrack.runtime.sleepers.track import SleeperTrack
 
@@ -46,7 +47,6 @@ HARMONICS = 4
 #: receptance: on a bogie over a dip 1e-3 moved the forces by 7e-6 of their swing against
 #: 1e-5, far below what the harmonics and the memory leave (about 1.5e-3 each).
 EPSREL_IMPULSES = 1e-3
-IMAGES = 2            # spectral images of M folded in on each side of the band
 IMAGE_STRIDE = 16     # the images are smooth and small: every 16th band frequency
 #: Default memory (s) of the responses.  The catalog track's rail has no damping of its own,
 #: and at the pinned-pinned frequency (about 1 kHz) the rail between the sleepers hardly moves
@@ -143,15 +143,6 @@ def periodic_impulses(track: SleeperTrack, v: float, positions: np.ndarray, dt: 
                             cut=float(tail[L]), truncation=truncation, quadrature_error=err)
 
 
-def _weights(q: np.ndarray, n_p: int, p: int) -> np.ndarray:
-    """The hat's spectrum at frequency indices ``q`` of image ``p``, the outermost images
-    tapered (as :mod:`~fourtrack.runtime.contact.impulse`)."""
-    lam = np.sinc(q / n_p) ** 2
-    if abs(p) == IMAGES:
-        lam = lam * 0.5 * (1 + np.cos(np.pi * (np.abs(q) / n_p - IMAGES + 0.5)))
-    return lam
-
-
 def _responses(track, v, xis, n_max, n_p, dt, epsrel):
     """``h[n, k, s]`` over one period ``n_p`` and the quadrature's relative error."""
     dOmega = 2 * np.pi / (n_p * dt)
@@ -182,12 +173,12 @@ def _responses(track, v, xis, n_max, n_p, dt, epsrel):
     q = np.fft.fftfreq(n_p, 1.0 / n_p).round().astype(int)          # 0 .. n/2-1, -n/2 .. -1
     h = np.empty((n_max + 1, n_p, xis.size), dtype=complex)
     for n in range(n_max + 1):
-        folded = spectrum(q, n, band.values, half) * _weights(q, n_p, 0)[:, None]
+        folded = spectrum(q, n, band.values, half) * hat_weights(q, n_p, 0)[:, None]
         if n == 0:
             for sgn in (1, -1):
                 sel = q >= 0 if sgn > 0 else q < 0
                 acc = sum(spectrum(sgn * qc + p * n_p, 0, far.values, images)
-                          * _weights(sgn * qc + p * n_p, n_p, p)[:, None]
+                          * hat_weights(sgn * qc + p * n_p, n_p, p)[:, None]
                           for p in range(-IMAGES, IMAGES + 1) if p)
                 at = np.abs(q[sel])
                 folded[sel] += np.stack([np.interp(at, qc, a.real) + 1j * np.interp(at, qc, a.imag)
