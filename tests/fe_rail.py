@@ -209,11 +209,14 @@ class BogieOnFiniteRail(MovingFiniteRail):
         return M, C, K
 
     def passage(self, q: dict, v: float, x_start: float, bays: int, sub: int = 16,
-                g: float = 9.81, irregularity=None, points=()):
+                g: float = 9.81, irregularity=None, points=(), hertz: float | None = None):
         """Contact forces ``(t, N (steps, 2))`` from the static state with wheel 1 at
         ``x_start`` (m) for ``bays`` bays; ``t = 0`` when wheel 1 is at ``x = 0``.
         ``irregularity(x)``: the rail's depression (m) under a wheel at ``x``.  With
-        ``points`` (nodes, m) also the rail's total deflection there, ``(steps, n)``."""
+        ``points`` (nodes, m) also the rail's total deflection there, ``(steps, n)``.  With
+        ``hertz`` (``C_H``, N/m^1.5) the contact is Hertz's law ``N = C_H [delta]_+^1.5``
+        instead of the springs (the static compression ``(P / C_H)^(2/3)``), solved by
+        Newton's method at every step; the wheels may lift off."""
         dw = (lambda x: 0.0 * x) if irregularity is None else irregularity
         from scipy.sparse.linalg import splu
 
@@ -251,7 +254,24 @@ class BogieOnFiniteRail(MovingFiniteRail):
             y0 = Sv_inv @ Rv
             # N = kH (E^T y - F u - dw), y = y0 - Sv_inv E N, u = u0 + Phi N
             Amat = np.diag(1 / kH) + E.T @ Sv_inv @ E + F @ Phi
-            N = np.linalg.solve(Amat, E.T @ y0 - F @ u0 - dw(x - l))
+            c0 = E.T @ y0 - F @ u0 - dw(x - l)
+            if hertz is None:
+                N = np.linalg.solve(Amat, c0)
+            else:
+                # the springs' coordinate shifted to Hertz's static compression
+                S = E.T @ Sv_inv @ E + F @ Phi
+                base = c0 - P / kH + (P / hertz) ** (2 / 3)
+                N = P.copy() if i == 1 else Ns[-1].copy()
+                for _ in range(100):
+                    delta = base - S @ N
+                    root = np.sqrt(np.maximum(delta, 0.0))
+                    res = N - hertz * root**3
+                    if np.abs(res).max() < 1e-9 * P.max():
+                        break
+                    J = np.eye(2) + 1.5 * hertz * root[:, None] * S
+                    N = np.maximum(N - np.linalg.solve(J, res), 0.0)
+                else:
+                    raise RuntimeError("Hertz's law: no convergence")
             new_u, new_y = u0 + Phi @ N, y0 - Sv_inv @ E @ N
             ua = 4 * (new_u - u) / dt**2 - 4 * uv / dt - ua
             uv = 2 * (new_u - u) / dt - uv

@@ -4,8 +4,10 @@
   (sleepers as masses, the bogie written out by hand, Newmark), run from its static state
   far enough ahead of the dip that its start transient has died out;
 - Hertz's law against the linear springs: for a shallow dip the two differ like the square
-  of the dynamic force (the law's curvature), and a deep dip lifts the wheels off, never
-  pulling on the rail;
+  of the dynamic force (the law's curvature); over a deep dip, against the finite-element
+  rail with Hertz's law (loss of contact included), and never pulling on the rail;
+- the rail at fixed points against the finite-element rail, and its dead load against the
+  moving-frame integral of a constant moving load;
 - the refusals name the value.
 """
 
@@ -156,6 +158,35 @@ def test_a_sampled_profile_of_the_dip_gives_the_dip_passage():
     swing = np.abs(a.contact_force).max()
     assert swing > 8e3
     assert np.abs(b.contact_force - a.contact_force).max() < 5e-3 * swing
+
+
+def test_hertz_law_with_loss_of_contact_against_the_finite_element_rail():
+    # the finite-element rail of the first test with Hertz's law at its contacts (Newton's
+    # method at each step, its own static compression), over a dip deep enough to lift both
+    # wheels off for about 2 ms
+    C_H = hertz_coefficient(0.46, 0.3)
+    P0 = Train([BOGIE]).static_wheel_loads()
+    bogie = Vehicle(BOGIE.module, BOGIE.parameters.with_overrides(
+        {f"k_H_{w}": float(k) for w, k in zip(BOGIE.module.WHEELS,
+                                              linearised_stiffness(P0, C_H), strict=True)}))
+    dip = CosineDip(start=2.0, length=1.0, depth=1.5e-3)
+    fe = BogieOnFiniteRail(dict(TRACK.params), n_bays=90, per_bay=24)
+    t_fe, N_fe = fe.passage(dict(bogie.params), V, -18 * D, 40, sub=8,
+                            irregularity=dip.profile, hertz=C_H)
+    p = sleeper_track_passage(TRACK, Train([bogie]), V, dip, law="hertz", coefficient=C_H,
+                              t_end=t_fe[-1])
+    sel = p.time > 0.0
+    ref = np.stack([np.interp(p.time[sel], t_fe, N_fe[:, j]) for j in range(2)], axis=-1)
+    a, b = (_low_pass(x, p.time_step, 1600.0)[200:-200]
+            for x in (p.total_contact_force[sel], ref))
+    swing = np.abs(a - a.mean(axis=0)).max(axis=0)
+    # measured 1.05 % and 0.76 % of the swing
+    assert np.all(np.abs(a - b).max(axis=0) < 2.5e-2 * swing)
+    # the time without contact: measured 2.04 and 2.19 ms against the FE model's 2.0 and 2.2
+    ours = np.array([sum(b_ - a_ for a_, b_ in iv) for iv in p.contact_losses()])
+    theirs = (N_fe <= 0).sum(axis=0) * (t_fe[1] - t_fe[0])
+    assert np.all(theirs > 1e-3)
+    np.testing.assert_allclose(ours, theirs, atol=2e-4)
 
 
 def test_a_deep_dip_lifts_the_wheels_and_never_pulls():
