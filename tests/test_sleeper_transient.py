@@ -112,14 +112,20 @@ def test_the_reported_approximations_are_small(dip_passage):
     assert "Floquet harmonics" in p.accuracy
 
 
+def _bogie_on_hertz_springs(C_H: float) -> Vehicle:
+    """The bogie with its contact springs linearised from Hertz's law at the static loads."""
+    P0 = Train([BOGIE]).static_wheel_loads()
+    return Vehicle(BOGIE.module, BOGIE.parameters.with_overrides(
+        {f"k_H_{w}": float(k) for w, k in zip(BOGIE.module.WHEELS,
+                                              linearised_stiffness(P0, C_H), strict=True)}))
+
+
 def test_hertz_law_differs_from_the_springs_like_the_square_of_the_force():
     # Hertz's law about the static load: P - P0 = k_H e + k_H e^2 / (4 delta_0) + ..., so
     # with the same k_H the laws differ by about N^2 / (4 k_H delta_0) = N^2 / (6 P0)
     C_H = hertz_coefficient(0.46, 0.3)
     P0 = Train([BOGIE]).static_wheel_loads()
-    bogie = Vehicle(BOGIE.module, BOGIE.parameters.with_overrides(
-        {f"k_H_{w}": float(k) for w, k in zip(BOGIE.module.WHEELS,
-                                              linearised_stiffness(P0, C_H), strict=True)}))
+    bogie = _bogie_on_hertz_springs(C_H)
     kw = dict(t_end=0.08, memory=0.04, harmonics=2)
     ratios = []
     for depth in (2e-4, 4e-4):
@@ -165,10 +171,7 @@ def test_hertz_law_with_loss_of_contact_against_the_finite_element_rail():
     # method at each step, its own static compression), over a dip deep enough to lift both
     # wheels off for about 2 ms
     C_H = hertz_coefficient(0.46, 0.3)
-    P0 = Train([BOGIE]).static_wheel_loads()
-    bogie = Vehicle(BOGIE.module, BOGIE.parameters.with_overrides(
-        {f"k_H_{w}": float(k) for w, k in zip(BOGIE.module.WHEELS,
-                                              linearised_stiffness(P0, C_H), strict=True)}))
+    bogie = _bogie_on_hertz_springs(C_H)
     dip = CosineDip(start=2.0, length=1.0, depth=1.5e-3)
     fe = BogieOnFiniteRail(dict(TRACK.params), n_bays=90, per_bay=24)
     t_fe, N_fe = fe.passage(dict(bogie.params), V, -18 * D, 40, sub=8,
