@@ -133,7 +133,7 @@ class DipPassage:
     80 m/s over a 0.3 mm, 2 m cosine dip, 0.33 s of passage; beside it
     ``track_baseline_*``: the finite-element rail of ``tests/fe_rail.py`` over the same dip
     (90 bays, 24 elements a bay, 44 bays run from its static state: the test's settings, 1.5
-    to 1.8 % from it)."""
+    to 1.8 % from it); and the four-car Manchester benchmark train over the same dip."""
 
     number, repeat, timeout = 1, 1, 900
     unit = "seconds"
@@ -151,6 +151,16 @@ class DipPassage:
         from fourtrack.runtime.contact.sleepers import sleeper_track_passage
 
         sleeper_track_passage(self.track, self.bogie, 80.0, self.dip, t_end=0.195)
+
+    def time_fourtrack_4_car_train_over_2_m_dip_80_m_s_on_sleepers_hertz(self):
+        from fourtrack.runtime.contact.hertz import hertz_coefficient
+        from fourtrack.runtime.contact.sleepers import sleeper_track_passage
+        from fourtrack.runtime.vehicle.formation import load_train
+
+        # a whole train (16 wheels, 63 distances between them): its rigid wheels need
+        # Hertz's law, at the defaults otherwise
+        sleeper_track_passage(self.track, load_train("manchester_benchmark_train").train, 80.0,
+                              self.dip, law="hertz", coefficient=hertz_coefficient(0.46, 0.3))
 
     def track_baseline_finite_element_bogie_over_2_m_dip_44_bays(self):
         import time
