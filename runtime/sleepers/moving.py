@@ -44,6 +44,8 @@ from fourtrack.runtime.sleepers.quadrature import integrate_oscillating, integra
 EPSREL = 1e-6
 #: The oscillating part of a deflection is integrated over this many Brillouin zones a side.
 K_TAIL_BAYS = 400
+#: Relative accuracy of the point receptance that sets :func:`harmonic_transfer`'s tolerance.
+SCALE_EPSREL = 1e-2
 
 
 @dataclass(frozen=True)
@@ -194,13 +196,14 @@ def harmonic_transfer(module: ModuleType, params: Mapping[str, float], Omega: np
     at ``xi = 0`` the ``W_n`` above).  ``values`` ``(n_Omega, len(xis), 1 + len(orders))``:
     ``M`` then ``S_n`` for ``n`` in ``orders`` (m/N).
 
-    Accuracy: ``M(0)`` as :func:`moving_response` (over the whole line); everything else by
-    Filon panels (:func:`~fourtrack.runtime.sleepers.quadrature.integrate_oscillating`) on
-    ``|k| <= K``, tolerance ``epsrel`` of ``|M(0)|`` at that frequency (or of ``scale``,
-    m/N, where that is larger: what an inverse transform over the frequencies sums is an
-    absolute error), with the cut tails
-    bounded (``M``'s, ``~ c / k^2`` and oscillating, by ``2 |f(K)| / |xi|``; the ``S_n``'s,
-    decaying at least like ``1/k^2``, by ``K |f(K)|``) and added to ``error``.
+    Accuracy: every column by Filon panels
+    (:func:`~fourtrack.runtime.sleepers.quadrature.integrate_oscillating`) on ``|k| <= K``,
+    tolerance ``epsrel`` of ``|M(0)|`` at that frequency (known to ``SCALE_EPSREL`` first,
+    over the whole line; or of ``scale``, m/N, where that is larger: what an inverse
+    transform over the frequencies sums is an absolute error); the cut tails are bounded and
+    added to ``error``: ``M(0)``'s, ``~ c / k^2``, is added in closed form (the law's error
+    bounded from ``f(2K)``), ``M``'s elsewhere, ``~ c / k^2`` and oscillating, by ``2 |f(K)|
+    / |xi|``, the ``S_n``'s, decaying at least like ``1/k^2``, by ``K |f(K)|``.
     """
     Omega = np.atleast_1d(np.asarray(Omega, dtype=float))
     d = float(params[module.SPACING])
@@ -213,13 +216,14 @@ def harmonic_transfer(module: ModuleType, params: Mapping[str, float], Omega: np
         out[..., 1:] *= -1
         return out
 
-    # the point's mean M(0) decays like 1/k^2: over the whole line (k = k_s tan theta), alone
+    # the tolerance is measured against the point receptance |M(0)|: a rough value of it
+    # (1 %, over the whole line, k = k_s tan theta) is all that is needed for that
     point = integrate_real_line(
         lambda index, k: _transfer_integrands(module, params, Omega[index], v, k, ()),
-        Omega.size, 2 * np.pi / d, epsrel=epsrel / 2, max_pairs=pairs * ncol)
-    size = np.abs(point.values[:, 0])
+        Omega.size, 2 * np.pi / d, epsrel=SCALE_EPSREL, max_pairs=pairs * ncol)
+    size = np.abs(point.values[:, 0]) / (1 + SCALE_EPSREL)
     scale = size if scale is None else np.maximum(size, float(scale))
-    # everything else on Filon panels in k (exact for xi = 0 too: the weights are then
+    # everything on Filon panels in k (exact for xi = 0 too: the weights are then
     # Kronrod's), tolerance measured against the point receptance
     reach = (2 * max((abs(n) for n in orders), default=0) + 4) * 2 * np.pi / d
     k_max = max(K_TAIL_BAYS * 2 * np.pi / d, 4 * reach)
@@ -227,19 +231,26 @@ def harmonic_transfer(module: ModuleType, params: Mapping[str, float], Omega: np
     coarse = reach * 1.5 ** np.arange(1, int(np.ceil(np.log(k_max / reach) / np.log(1.5))) + 1)
     half = np.concatenate([fine, coarse])
     edges = np.concatenate([-half[:0:-1], half])
+    k_max = edges[-1]
     out = integrate_oscillating(smooth, Omega.size, xis, edges, epsrel=0.0,
                                 epsabs=epsrel / 2 * scale,
                                 max_pairs=max(50, pairs // (2 * xis.size + 1)))
     values = out.values.reshape(Omega.size, xis.size, ncol)
-    values[:, xis == 0, 0] = point.values
-    # the cut tails: M's (~ c / k^2, oscillating) below 2 |f(K)| / |xi|; the S_n's decay at
+    # the cut tails.  M(0)'s (~ c / k^2) is added, c / K a side with c = K^2 f(K); with f =
+    # c / k^2 + e / k^4 that leaves (2/3) e / K^3, below K |f(K) - 4 f(2K)| (= (3/4) e / K).
+    # M's at xi != 0 (~ c / k^2, oscillating) are below 2 |f(K)| / |xi|; the S_n's decay at
     # least like 1/k^2 (like 1/k^4 for a Timoshenko rail) and are below K |f(K)|
-    ends = np.abs(smooth(np.arange(Omega.size), np.tile([-k_max, k_max], (Omega.size, 1))))
+    index = np.arange(Omega.size)
+    ends = smooth(index, np.tile([-k_max, k_max], (Omega.size, 1)))
+    beyond = smooth(index, np.tile([-2 * k_max, 2 * k_max], (Omega.size, 1)))[..., 0]
+    values[:, xis == 0, 0] += k_max * ends[..., 0].sum(axis=1)[:, None]
+    tail = k_max * np.max(np.abs(ends[..., 1:]), axis=(1, 2), initial=0.0)
+    if np.any(xis == 0):
+        tail = tail + k_max * np.abs(ends[..., 0] - 4 * beyond).sum(axis=1)
     far = np.abs(xis[xis != 0])
-    tail = k_max * np.max(ends[..., 1:], axis=(1, 2), initial=0.0)
     if far.size:
-        tail = tail + 2 * np.max(ends[..., 0], axis=1) / far.min()
-    error = np.maximum(point.error, out.error + tail)
+        tail = tail + 2 * np.max(np.abs(ends[..., 0]), axis=1) / far.min()
+    error = out.error + tail
     panels = point.panels + out.panels
-    converged = point.converged & out.converged & (out.error + tail <= epsrel * scale)
+    converged = point.converged & out.converged & (error <= epsrel * scale)
     return MovingResponse(values=values, error=error, panels=panels, converged=converged)

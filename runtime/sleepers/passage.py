@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fourtrack.runtime import checks, resources
-from fourtrack.runtime.sleepers.moving import harmonic_transfer
+from fourtrack.runtime.sleepers.moving import MovingResponse, harmonic_transfer
 from fourtrack.runtime.sleepers.track import SleeperTrack
 from fourtrack.runtime.vehicle.train import Train
 
@@ -151,8 +151,7 @@ def sleeper_passing(track: SleeperTrack, train: Train, v: float, f_max: float = 
                          {"harmonics": str(Q), "wheel offsets": str(offsets.size)},
                          "give a smaller f_max (fewer harmonics) or fewer vehicles")
     Omega = np.arange(-Q, Q + 1) * 2 * np.pi * v / d
-    out = harmonic_transfer(track.module, track.params, Omega[Q:], v, offsets,
-                            orders[orders != 0], epsrel=epsrel)
+    out = _transfer(track, Omega[Q:], v, offsets, Q, epsrel)
     # a real track answers exp(-i Omega t) with the conjugates: M(-Omega) = conj M(Omega),
     # S_n(-Omega) = conj S_-n(Omega) (orders are symmetric: reversed)
     half = out.values
@@ -194,6 +193,28 @@ def sleeper_passing(track: SleeperTrack, train: Train, v: float, f_max: float = 
         speed=float(v), spacing=d, positions=l, static_load=P, orders=np.arange(-Q, Q + 1),
         force=force, rail=dead + through, truncation=truncation,
         quadrature_error=rel * (force_size + float(np.abs(P).max())), **extra)
+
+
+def _transfer(track: SleeperTrack, Omega: np.ndarray, v: float, offsets: np.ndarray, Q: int,
+              epsrel: float) -> MovingResponse:
+    """The transfer harmonics ``M``, ``S_n`` (``n = -2Q .. 2Q``, ``n != 0``) at the harmonics
+    ``Omega`` (``q Omega_d``, ``q = 0 .. Q``), each frequency with the orders the system
+    reads only: ``m - q`` for ``|m| <= Q`` (``2Q`` of the ``4Q``; frequency ``-q`` reads the
+    conjugates of the same); the others are left 0."""
+    orders = np.arange(-2 * Q, 2 * Q + 1)
+    values = np.zeros((Omega.size, offsets.size, orders.size), dtype=complex)
+    error = np.zeros(Omega.size)
+    panels = np.zeros(Omega.size, dtype=int)
+    converged = np.ones(Omega.size, dtype=bool)
+    for q in range(Omega.size):
+        need = np.arange(-Q - q, Q - q + 1)
+        need = need[need != 0]
+        out = harmonic_transfer(track.module, track.params, Omega[q:q + 1], v, offsets, need,
+                                epsrel=epsrel)
+        columns = np.concatenate([[0], np.searchsorted(orders[orders != 0], need) + 1])
+        values[q][:, columns] = out.values[0]
+        error[q], panels[q], converged[q] = out.error[0], out.panels[0], out.converged[0]
+    return MovingResponse(values=values, error=error, panels=panels, converged=converged)
 
 
 def _assemble(T: np.ndarray, orders: np.ndarray, l: np.ndarray, d: float) -> np.ndarray:

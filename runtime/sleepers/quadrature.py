@@ -73,31 +73,37 @@ def integrate_real_line(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], n: 
     linear = k_max is not None
     edges = (np.linspace(-np.pi / 2, np.pi / 2, start + 1) if not linear
              else np.linspace(-k_max, k_max, start + 1))
-    return _adaptive(lambda idx, lo, hi: _panels(fun, idx, lo, hi, k_scale, max_pairs, linear),
-                     n, edges, span, epsrel, epsabs, rounds)
+
+    def evaluate(idx, lo, hi):
+        val, err = _panels(fun, idx, lo, hi, k_scale, max_pairs, linear)
+        return err, lambda keep: _sum_by(idx[keep], val[keep], n)
+
+    return _adaptive(evaluate, n, edges, span, epsrel, epsabs, rounds)
 
 
 def _adaptive(evaluate, n, edges, span, epsrel, epsabs, rounds) -> Integral:
-    """The refinement loop: ``evaluate(idx, lo, hi)`` gives every panel's values ``(p,
-    n_out)`` and error estimate ``(p,)``; a panel is kept when its integrand has met its
-    tolerance or the panel its share of it (by length), else bisected."""
+    """The refinement loop: ``evaluate(idx, lo, hi)`` gives every panel's error estimate
+    ``(p,)`` and a function of a mask of the panels that sums their values per integrand
+    ``(n, n_out)`` (only the panels kept are summed: with ``epsrel = 0`` the others' values
+    are never needed); a panel is kept when its integrand has met its tolerance or the panel
+    its share of it (by length), else bisected."""
     idx = np.repeat(np.arange(n), edges.size - 1)
     lo, hi = np.tile(edges[:-1], n), np.tile(edges[1:], n)
-    accepted = error = panels = None
+    accepted, error, panels = 0, np.zeros(n), np.zeros(n, dtype=int)
     for round_ in range(rounds + 1):
-        val, err = evaluate(idx, lo, hi)
-        if accepted is None:
-            accepted = np.zeros((n, val.shape[1]), dtype=complex)
-            error, panels = np.zeros(n), np.zeros(n, dtype=int)
-        pending = accepted + _sum_by(idx, val, n)
+        err, total = evaluate(idx, lo, hi)
         pending_err = error + _sum_by(idx, err, n)
-        tol = np.maximum(epsrel * np.max(np.abs(pending), axis=1), epsabs)
+        if epsrel:
+            pending = accepted + total(np.ones(idx.size, dtype=bool))
+            tol = np.maximum(epsrel * np.max(np.abs(pending), axis=1), epsabs)
+        else:
+            tol = np.broadcast_to(np.asarray(epsabs, dtype=float), (n,))
         done = pending_err <= tol
         # the rest of an integrand's budget, shared among its panels by their length
         share = (tol - error)[idx] * (hi - lo) / span
         last = round_ == rounds or 2 * np.count_nonzero(~(done[idx] | (err <= share))) > MAX_PANELS
         keep = done[idx] | (err <= share) | last
-        accepted += _sum_by(idx[keep], val[keep], n)
+        accepted = accepted + total(keep)
         error += _sum_by(idx[keep], err[keep], n)
         panels += _sum_by(idx[keep], np.ones(np.count_nonzero(keep), dtype=int), n)
         if keep.all():
@@ -187,34 +193,63 @@ def integrate_oscillating(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], n
                     + 3 * 8.0 * MAX_PANELS,
                     {"field points xi": str(xis.size), "integrands": str(n)},
                     "ask for fewer field points at a time")
+    weights: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+
+    def rules(width):
+        """Kronrod's Filon weights ``(x, 15)`` for the panels of half-width ``width`` and
+        their difference to Gauss's: the panels' widths are the first grid's halved, a few
+        distinct ones, each computed once (a spherical Bessel call costs more than a panel)."""
+        if width not in weights:
+            k15 = filon_weights(width * xis, _C15)
+            weights[width] = k15, filon_weights(width * xis, _C7) @ _S7 - k15
+        return weights[width]
 
     def evaluate(idx, lo, hi):
-        vals, errs = [], []
+        """Every panel's error now (it decides what is kept); the values of the kept panels
+        later, from the smooth parts kept meanwhile (``15 c`` numbers a panel against the
+        values' ``x c``), summed per integrand as they are made: the values of a bisected
+        panel are never formed."""
+        chunks, errs = [], []
         for s in range(0, idx.size, max_pairs):
             a, b = lo[s:s + max_pairs], hi[s:s + max_pairs]
             mid, half = (a + b) / 2, (b - a) / 2
             f = fun(idx[s:s + max_pairs], mid[:, None] + half[:, None] * X15[None, :])
-            shift = (half[:, None] * np.exp(1j * mid[:, None] * xis[None, :]))[..., None]
-            kron = np.empty((a.size, xis.size, f.shape[-1]), dtype=complex)
-            # the panels' widths are the first grid's halved: a few distinct ones, each with
-            # its weights (x, 15) and one BLAS product for all its panels
+            c = f.shape[-1]
+            if s == 0:      # the round's smooth parts are kept until its values are summed
+                resources.check("the oscillating wavenumber quadrature's panels",
+                                resources.BASELINE + 16.0 * 15 * c * idx.size * 1.5,
+                                {"panels this round": str(idx.size), "columns": str(c)},
+                                "ask for a looser tolerance or fewer frequencies at a time")
             widths, which = np.unique(half, return_inverse=True)
             err = np.empty(a.size)
-            c = f.shape[-1]
+            groups = []
             for u, width in enumerate(widths):
                 sel = np.flatnonzero(which == u)
                 fs = np.moveaxis(f[sel], 1, 0).reshape(15, -1)            # (15, p c)
-                # Kronrod and Gauss weights stacked: one product gives both rules
-                both = np.concatenate([filon_weights(width * xis, _C15),
-                                       filon_weights(width * xis, _C7) @ _S7])
-                rules = (both @ fs).reshape(2, xis.size, sel.size, c)
-                k15 = np.moveaxis(rules[0], 0, 1) * shift[sel]
-                diff = np.moveaxis(rules[1], 0, 1) * shift[sel] - k15
-                kron[sel] = k15
-                err[sel] = np.sqrt(np.max(diff.real**2 + diff.imag**2, axis=(1, 2)))
-            vals.append(kron.reshape(a.size, -1))
+                d = (rules(width)[1] @ fs).reshape(xis.size, sel.size, -1)
+                # |exp(i mid xi)| = 1: the difference needs no phase
+                err[sel] = half[sel] * np.sqrt(np.max(d.real**2 + d.imag**2, axis=(0, 2)))
+                groups.append((s + sel, mid[sel], width, fs))
+            chunks.extend(groups)
             errs.append(err)
-        return np.concatenate(vals), np.concatenate(errs)
+
+        def total(keep):
+            out = np.zeros((n, xis.size, c), dtype=complex)
+            for at, mid, width, fs in chunks:
+                kept = keep[at]
+                if not kept.any():
+                    continue
+                at, mid = at[kept], mid[kept]
+                fs = fs.reshape(15, -1, c)[:, kept].reshape(15, -1)
+                values = (rules(width)[0] @ fs).reshape(xis.size, at.size, c)
+                values *= (width * np.exp(1j * xis[:, None] * mid[None, :]))[..., None]
+                # segment sums along the panels (sorted by integrand), as _sum_by
+                i = idx[at]
+                starts = np.flatnonzero(np.concatenate([[True], i[1:] != i[:-1]]))
+                out[i[starts]] += np.moveaxis(np.add.reduceat(values, starts, axis=1), 1, 0)
+            return out.reshape(n, -1)
+
+        return np.concatenate(errs), total
 
     return _adaptive(evaluate, n, np.asarray(edges, dtype=float), edges[-1] - edges[0],
                      epsrel, epsabs, rounds)
