@@ -323,8 +323,10 @@ def _step(imp, vehicle, r, t, N_sp, delta_sp, P0, C_H, k_H, law):
     near[:, :min(B, L)] = H[:, :min(B, L)]
     # per harmonic the (m, (B-1) m) layout of contact/stepping, stacked: (nh m, (B-1) m)
     toeplitz = near[:, :0:-1].transpose(0, 2, 1, 3).reshape(nh * m, (B - 1) * m)
+    # the forces are real: the real and imaginary parts stacked make one real product
+    toeplitz = np.concatenate([toeplitz.real, toeplitz.imag])       # (2 nh m, (B-1) m)
     mod = imp.modulation(t)                                         # (n_t, nh)
-    H0 = H[:, 0]
+    H0 = H[:, 0].reshape(nh, m * m)
     S_v = vehicle.S
     future = np.zeros((nh, n_t + F, m), dtype=complex)
     dN = np.zeros((n_t, m))
@@ -341,9 +343,10 @@ def _step(imp, vehicle, r, t, N_sp, delta_sp, P0, C_H, k_H, law):
             w_star = vehicle.predict()
             conv = future[:, s]
             if j:
-                conv = conv + (toeplitz[:, (B - 1 - j) * m:] @ flat[b0 * m:s * m]).reshape(nh, m)
+                y = toeplitz[:, (B - 1 - j) * m:] @ flat[b0 * m:s * m]
+                conv = conv + (y[:nh * m] + 1j * y[nh * m:]).reshape(nh, m)
             u_star = (mod[s] @ conv).real
-            S = S_v + np.einsum("n,nij->ij", mod[s], H0).real
+            S = S_v + (mod[s] @ H0).real.reshape(m, m)
             c = w_star - u_star - r[s]
             if law == "hertz":
                 N = solve_forces(c, S, P0 + N_sp[s], C_H, delta_sp[s], N)

@@ -54,8 +54,9 @@ IMAGE_STRIDE = 16     # the images are smooth and small: every 16th band frequen
 #: the response is cut here and what the cut leaves is reported (``cut``).
 MEMORY = 0.1
 #: Measured cost of the wavenumber integrals (s per frequency, 2 cores, 3 wheel offsets, 8
-#: harmonics, at the default tolerance): 3.2 ms, the band's and the images' together.
-SECONDS_PER_FREQUENCY = 3.5e-3
+#: harmonics, at the default tolerance): 2.9 ms, the band's and the images' together (a bogie's
+#: 1251 frequencies 3.6 s; 63 offsets 12.9 s, 135 18.4 s, 183 23.1 s).
+SECONDS_PER_FREQUENCY = 2.9e-3
 
 
 @dataclass(frozen=True)
@@ -100,10 +101,10 @@ class PeriodicImpulses:
 
 def impulses_seconds(n_p: int, offsets: int) -> float:
     """Rough time (s) of one period's wavenumber integrals: the band's ``n_p`` frequencies
-    (both signs from ``n_p / 2``) and the images, each offset beyond the first adding a
-    fifth (as :func:`~fourtrack.runtime.sleepers.passage.estimate_seconds`)."""
+    (both signs from ``n_p / 2``) and the images, growing like the square root of the wheel
+    offsets beyond a bogie's three (measured: within 30 % above, from 3 to 183 offsets)."""
     frequencies = n_p // 2 + 1 + 2 * IMAGES * (n_p // 2) // IMAGE_STRIDE
-    return SECONDS_PER_FREQUENCY * frequencies * (1 + 0.21 * max(0, offsets - 1))
+    return SECONDS_PER_FREQUENCY * frequencies * np.sqrt(max(1.0, offsets / 3))
 
 
 def periodic_impulses(track: SleeperTrack, v: float, positions: np.ndarray, dt: float,

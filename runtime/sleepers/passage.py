@@ -151,7 +151,7 @@ def sleeper_passing(track: SleeperTrack, train: Train, v: float, f_max: float = 
                          {"harmonics": str(Q), "wheel offsets": str(offsets.size)},
                          "give a smaller f_max (fewer harmonics) or fewer vehicles")
     Omega = np.arange(-Q, Q + 1) * 2 * np.pi * v / d
-    out = _transfer(track, Omega[Q:], v, offsets, Q, epsrel)
+    out = _transfer(track, Omega[Q:], np.arange(Q + 1), v, offsets, Q, epsrel)
     # a real track answers exp(-i Omega t) with the conjugates: M(-Omega) = conj M(Omega),
     # S_n(-Omega) = conj S_-n(Omega) (orders are symmetric: reversed)
     half = out.values
@@ -173,8 +173,7 @@ def sleeper_passing(track: SleeperTrack, train: Train, v: float, f_max: float = 
         a = complex(irregularity.complex_amplitude)
         kappa = 2 * np.pi / float(irregularity.wavelength)
         Omega_r = kappa * v + Omega
-        out_r = harmonic_transfer(track.module, track.params, Omega_r, v, offsets,
-                                  orders[orders != 0], epsrel=epsrel)
+        out_r = _transfer(track, Omega_r, np.arange(-Q, Q + 1), v, offsets, Q, epsrel)
         A_r = _assemble(out_r.values[:, where_xi.reshape(m, m)], orders, l, d)
         e = np.zeros((2 * Q + 1, m), dtype=complex)
         e[Q] = a * np.exp(-1j * kappa * l)          # dw under wheel i: a exp(i kappa (v t - l_i))
@@ -195,25 +194,25 @@ def sleeper_passing(track: SleeperTrack, train: Train, v: float, f_max: float = 
         quadrature_error=rel * (force_size + float(np.abs(P).max())), **extra)
 
 
-def _transfer(track: SleeperTrack, Omega: np.ndarray, v: float, offsets: np.ndarray, Q: int,
-              epsrel: float) -> MovingResponse:
-    """The transfer harmonics ``M``, ``S_n`` (``n = -2Q .. 2Q``, ``n != 0``) at the harmonics
-    ``Omega`` (``q Omega_d``, ``q = 0 .. Q``), each frequency with the orders the system
-    reads only: ``m - q`` for ``|m| <= Q`` (``2Q`` of the ``4Q``; frequency ``-q`` reads the
-    conjugates of the same); the others are left 0."""
+def _transfer(track: SleeperTrack, Omega: np.ndarray, harmonic: np.ndarray, v: float,
+              offsets: np.ndarray, Q: int, epsrel: float) -> MovingResponse:
+    """The transfer harmonics ``M``, ``S_n`` (columns ``n = -2Q .. 2Q``, ``n != 0``) at the
+    frequencies ``Omega`` of the harmonics ``q`` (``harmonic``), each with the orders the
+    system reads only: ``m - q`` for ``|m| <= Q`` (``2Q`` of the ``4Q``; on a smooth rail
+    frequency ``-q`` reads the conjugates of the same); the others are left 0."""
     orders = np.arange(-2 * Q, 2 * Q + 1)
     values = np.zeros((Omega.size, offsets.size, orders.size), dtype=complex)
     error = np.zeros(Omega.size)
     panels = np.zeros(Omega.size, dtype=int)
     converged = np.ones(Omega.size, dtype=bool)
-    for q in range(Omega.size):
+    for i, q in enumerate(harmonic):
         need = np.arange(-Q - q, Q - q + 1)
         need = need[need != 0]
-        out = harmonic_transfer(track.module, track.params, Omega[q:q + 1], v, offsets, need,
+        out = harmonic_transfer(track.module, track.params, Omega[i:i + 1], v, offsets, need,
                                 epsrel=epsrel)
         columns = np.concatenate([[0], np.searchsorted(orders[orders != 0], need) + 1])
-        values[q][:, columns] = out.values[0]
-        error[q], panels[q], converged[q] = out.error[0], out.panels[0], out.converged[0]
+        values[i][:, columns] = out.values[0]
+        error[i], panels[i], converged[i] = out.error[0], out.panels[0], out.converged[0]
     return MovingResponse(values=values, error=error, panels=panels, converged=converged)
 
 
@@ -232,11 +231,18 @@ def _assemble(T: np.ndarray, orders: np.ndarray, l: np.ndarray, d: float) -> np.
 
 def estimate_seconds(Q: int, offsets: int) -> float:
     """Rough time (s) on the reference 2-core machine: every frequency and harmonic column is
-    integrated over panels that grow with the highest harmonic, so about ``Q^2.7``; the
+    integrated over panels that grow with the highest harmonic, so about ``Q^2.3``; the
     wheels' offsets other than 0 share one set of integrands, each adding its oscillating
-    weights (measured at ``Q = 19``: a bogie 2.6 s, a 16-wheel train with 63 offsets 26 s;
-    a bogie at ``Q = 50`` 34 s)."""
-    return 1.8 * (Q / 19) ** 2.7 * (1 + 0.21 * max(0, offsets - 1))
+    weights (measured at ``Q = 19``: a bogie 1.0-2.0 s, 16 wheels with 63 offsets 4.6 s,
+    32 with 135 6.7 s, 24 with 183 6.9 s; a bogie at ``Q = 50`` 13 s)."""
+    return 1.5 * (Q / 19) ** 2.3 * offset_factor(offsets)
+
+
+def offset_factor(offsets: int) -> float:
+    """How the oscillating quadrature's cost grows with the distances it is asked at (the
+    wheels' offsets), relative to one: ``1 + 0.21 (offsets - 1)^0.6`` (measured from 3 to
+    183 offsets; more distances also ask more panels of the estimate of the error)."""
+    return 1 + 0.21 * max(0, offsets - 1) ** 0.6
 
 
 def _solve(A, K, e, Q, order, skip_zero):
