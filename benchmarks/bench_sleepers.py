@@ -133,7 +133,8 @@ class DipPassage:
     80 m/s over a 0.3 mm, 2 m cosine dip, 0.33 s of passage; beside it
     ``track_baseline_*``: the finite-element rail of ``tests/fe_rail.py`` over the same dip
     (90 bays, 24 elements a bay, 44 bays run from its static state: the test's settings, 1.5
-    to 1.8 % from it); and the four-car Manchester benchmark train over the same dip."""
+    to 1.8 % from it); and the four-car Manchester benchmark train and the eight-car ICE 3
+(the issue's whole train) over the same dip."""
 
     number, repeat, timeout = 1, 1, 900
     unit = "seconds"
@@ -161,6 +162,15 @@ class DipPassage:
         # Hertz's law, at the defaults otherwise
         sleeper_track_passage(self.track, load_train("manchester_benchmark_train").train, 80.0,
                               self.dip, law="hertz", coefficient=hertz_coefficient(0.46, 0.3))
+
+    def time_fourtrack_ice3_8car_over_2_m_dip_80_m_s_on_sleepers_hertz(self):
+        from fourtrack.runtime.contact.hertz import hertz_coefficient
+        from fourtrack.runtime.contact.sleepers import sleeper_track_passage
+        from fourtrack.runtime.vehicle.formation import load_train
+
+        # the issue's whole 8-car train (32 wheels, 135 distances between them), Hertz
+        sleeper_track_passage(self.track, load_train("ice3_8car").train, 80.0, self.dip,
+                              law="hertz", coefficient=hertz_coefficient(0.46, 0.3))
 
     def track_baseline_finite_element_bogie_over_2_m_dip_44_bays(self):
         import time
