@@ -83,6 +83,23 @@ def test_filon_panels_against_brute_force_gauss_legendre():
     assert np.max(np.abs(out.values[0, 1:] - ref)) / scale < 2e-6
 
 
+def test_point_harmonics_with_their_tail_in_closed_form_against_the_whole_line():
+    # M(0) and S_n(0) on Filon panels over |k| <= K, M's tail c / K added in closed form,
+    # against the Floquet harmonics W_n of moving_response: Gauss-Kronrod over the whole real
+    # line (k = k_s tan theta), a second quadrature; each within its own stated error
+    v, orders = 30.0, (-2, -1, 1, 2)
+    Omega = 2 * np.pi * np.array([0.0, 150.0, 700.0, 1050.0, 3000.0])
+    for epsrel in (1e-4, 1e-7):
+        out = harmonic_transfer(TRACK.module, TRACK.params, Omega, v, (0.0,), orders,
+                                epsrel=epsrel)
+        ref = TRACK.moving_receptance(Omega, v, 0.0, sidebands=(0, *orders), epsrel=1e-10)
+        # W_n = exp(i 2 pi n x0 / d) S_n (x0 = 0 here)
+        diff = np.abs(out.values[:, 0] - ref.values).max(axis=1)
+        assert np.all(diff <= out.error + ref.error)
+        assert np.all(out.error <= epsrel * np.abs(ref.values[:, 0]))
+        assert out.converged.all()
+
+
 def test_negative_frequencies_are_the_conjugates():
     Omega = 2 * np.pi * np.array([-700.0, 700.0])
     orders = (-2, -1, 1, 2)
