@@ -193,6 +193,31 @@ def test_equivalent_stiffness_against_brute_force_quadrature():
     assert abs(equivalent_stiffness(prof, k[:1], w[:1], 6.0)[0]) > 1.2 * abs(fast[0])
 
 
+def test_flexibility_table_memory_plan_bounds_its_measured_peak():
+    """The table's memory plan (what ``resources.check`` refuses on) against the peak that
+    ``tracemalloc`` measures while it is built (numpy reports its buffers to it): above it,
+    and not wastefully (measured 1.44-1.65x from 300 to 10,229 frequencies; the 10,229 of a
+    ground point 50 m from the track were 2.8 GB against a plan of 0.9 GB before the
+    frequencies were grouped)."""
+    import tracemalloc
+
+    from fourtrack.runtime import resources
+    from fourtrack.runtime.ground.flexibility import FlexibilityTable, table_bytes
+    from fourtrack.runtime.ground.soil import load_soil
+
+    prof = load_soil("mezher_profile_3").layers
+    w = 2 * np.pi * np.linspace(0.5, 100.0, 2000)
+    tracemalloc.start()
+    try:
+        base = tracemalloc.get_traced_memory()[0]
+        table = FlexibilityTable.build(prof, 3.0, w, 20.0)
+        peak = tracemalloc.get_traced_memory()[1] - base
+    finally:
+        tracemalloc.stop()
+    planned = table_bytes(w.size, table.kappa.shape[1], 2 * len(prof)) - resources.BASELINE
+    assert peak <= planned <= 3 * peak, (peak / 2**20, planned / 2**20)
+
+
 def _lamb(layer, kappa, w):
     """The homogeneous half-space's vertical surface flexibility in closed form (Lamb 1904;
     e.g. Sheng, Jones & Thompson 1999): ``-k_s^2 nu_p / (mu ((2 kappa^2 - k_s^2)^2 - 4

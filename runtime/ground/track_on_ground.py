@@ -17,7 +17,7 @@ loads give real displacements), so one half line suffices: Gauss–Legendre rule
 line load on the ground), and ``K_LO (f(K_LO) + B)`` is added, ``B`` from ``f`` at ``K_LO``
 and a node above it.  For a moving constant load (``Omega = 0``, ``omega = -v k``) the
 nodes are placed in the frequency the ground sees, ``s = v k``, on one grid for all speeds,
-so that one :class:`~fourtrack.runtime.ground.stiffness.FlexibilityTable` serves a whole
+so that one :class:`~fourtrack.runtime.ground.flexibility.FlexibilityTable` serves a whole
 amplification curve.  Accuracy: the rule is converged to ~1e-9 (halving the panels);
 against QUADPACK over ``k`` with the ground stiffness built afresh at every wavenumber, 3e-7
 of the largest deflection for a moving load near the critical speed and 9e-6 for the
