@@ -319,6 +319,26 @@ def test_fundamental_mode():
     assert mid == pytest.approx(78.2246, rel=1e-3)
 
 
+def test_fundamental_mode_by_chunks_and_its_time_plan(monkeypatch):
+    """The flexibility at many points by chunks of bounded memory equals the one call (the
+    chunks here a few points each, so that most points fall in a later chunk), and the
+    fundamental-mode search is planned in time before it runs: refused over the limit,
+    naming the soil's layers."""
+    from fourtrack.runtime import resources
+    from fourtrack.runtime.ground import layers
+    from fourtrack.runtime.ground.soil import load_soil
+
+    prof = load_soil("mezher_profile_3").layers
+    kappa = np.geomspace(1e-3, 3.0, 500).reshape(20, 25)
+    omega = np.geomspace(1.0, 600.0, 20)[:, None]
+    whole = layers.surface_flexibility(prof, kappa, omega)
+    monkeypatch.setattr(layers, "CHUNK_BYTES", 16.0 * 3 * (2 * len(prof)) ** 2 * 64)
+    np.testing.assert_array_equal(layers.flexibility_in_chunks(prof, kappa, omega), whole)
+    monkeypatch.setenv("FOURTRACK_MAX_MINUTES", "0.001")
+    with pytest.raises(resources.ResourceError, match="fundamental mode.*soil layers: 2"):
+        layers.fundamental_mode(prof, np.geomspace(0.5, 2000.0, 400))
+
+
 def test_static_surface_response_is_boussinesqs_line_load():
     """At ``omega = 0`` a load ``exp(i k x)`` spread over a strip ``2 b`` wide: Boussinesq's
     ``(1 - nu) / (pi mu) K_0(|k| |y|)`` of a line load, averaged over the strip (QUADPACK),

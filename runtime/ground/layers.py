@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fourtrack.generated.soil import psv_layer
-from fourtrack.runtime import checks
+from fourtrack.runtime import checks, resources
 
 #: What a soil layer's numbers may be (SI), and why: far outside, a number is a typing
 #: error (a modulus of 1e300 Pa), not a soil, and the solvers' scaling would fail on it.
@@ -278,12 +278,53 @@ def fundamental_mode(profile: Sequence[SoilLayer], omega) -> np.ndarray:
     from fourtrack.runtime.track.roots import largest_real_root
 
     prof = _undamped(profile)
+    resources.check_time("the soil's fundamental mode", fundamental_mode_seconds(
+        w.size, len(prof) - 1), {"frequencies": str(w.size), "soil layers": str(len(prof) - 1)},
+        "Use fewer soil layers (merge layers of like stiffness) or fewer frequencies.")
     c_half = prof[-1].shear_wave_speed
     c_slow = min(layer.shear_wave_speed for layer in prof)
     lo, hi = w / c_half * (1 + 1e-9), w / (0.4 * c_slow)
     kap = lo[:, None] * (hi / lo)[:, None] ** np.linspace(0.0, 1.0, 600)   # (n_omega, 600)
 
     def g(kappa, freq):
-        return np.real(1.0 / surface_flexibility(prof, kappa, freq))
+        return np.real(1.0 / flexibility_in_chunks(prof, kappa, freq))
 
     return w / largest_real_root(g, kap, w)
+
+
+#: Bytes of the layers' matrices one chunk of :func:`flexibility_in_chunks` holds.
+CHUNK_BYTES = 2 ** 26
+
+
+def flexibility_in_chunks(profile: Sequence[SoilLayer], kappa, omega) -> np.ndarray:
+    """:func:`surface_flexibility` at many points, by chunks whose layers' matrices (``(2 n +
+    2)^2`` complex numbers a point for ``n`` layers, a few times over in the solve) stay
+    within :data:`CHUNK_BYTES`, one chunk per core at a time: its memory is bounded whatever
+    the number of points (240,000 points of a 20-layer soil at once held 7 GB)."""
+    kappa, omega = np.broadcast_arrays(np.asarray(kappa, float), np.asarray(omega, float))
+    dofs = 2 * len(profile)
+    size = max(64, int(CHUNK_BYTES // (16.0 * 3 * dofs ** 2)))
+    resources.check("the soil's flexibility at many points", resources.BASELINE
+                    + resources.threads() * 1.5 * CHUNK_BYTES + 24.0 * kappa.size,
+                    {"points": str(kappa.size), "soil layers": str(len(profile) - 1)},
+                    "Use fewer soil layers.")
+    flat_k, flat_w = kappa.reshape(-1), omega.reshape(-1)
+    out = np.empty(flat_k.size, complex)
+
+    def work(start: int) -> None:
+        sl = slice(start, start + size)
+        out[sl] = surface_flexibility(profile, flat_k[sl], flat_w[sl])
+
+    resources.in_threads(work, range(0, flat_k.size, size))
+    return out.reshape(kappa.shape)
+
+
+def fundamental_mode_seconds(frequencies: int, layers: int) -> float:
+    """Rough time (s) of :func:`fundamental_mode` on the reference 2-core machine: 600 points
+    a frequency and up to 60 bisections of each sign change (about ``14 + 0.7 n`` of them for
+    ``n`` layers), at the flexibility's rate of
+    :func:`~fourtrack.runtime.ground.flexibility.table_seconds` (400 frequencies measured:
+    3.1 s for 2 layers, 7.3 s for 6, 52 s for 20; estimated 3.2, 9.8 and 51 s)."""
+    from fourtrack.runtime.ground.flexibility import table_seconds
+
+    return table_seconds(frequencies * (600 + 60 * (14 + 0.7 * layers)), layers)
