@@ -220,7 +220,8 @@ def harmonic_transfer(module: ModuleType, params: Mapping[str, float], Omega: np
     # (1 %, over the whole line, k = k_s tan theta) is all that is needed for that
     point = integrate_real_line(
         lambda index, k: _transfer_integrands(module, params, Omega[index], v, k, ()),
-        Omega.size, 2 * np.pi / d, epsrel=SCALE_EPSREL, max_pairs=pairs * ncol)
+        Omega.size, 2 * np.pi / d, epsrel=SCALE_EPSREL, start=16,
+        max_pairs=pairs * ncol)
     size = np.abs(point.values[:, 0]) / (1 + SCALE_EPSREL)
     scale = size if scale is None else np.maximum(size, float(scale))
     # everything on Filon panels in k (exact for xi = 0 too: the weights are then
