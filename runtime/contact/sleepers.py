@@ -36,7 +36,7 @@ from fourtrack.runtime import checks, resources
 from fourtrack.runtime.contact.hertz import linearised_stiffness, solve_forces, static_compression
 from fourtrack.runtime.contact.passage import ContactPassage, ContactPassageError
 from fourtrack.runtime.contact.sleeper_points import point_histories
-from fourtrack.runtime.contact.stepping import block_size, stepping_seconds
+from fourtrack.runtime.contact.stepping import block_size, fft_length, stepping_seconds
 from fourtrack.runtime.contact.vehicles import Newmark, train_matrices
 from fourtrack.runtime.excitation.irregularity import CosineDip, SampledProfile
 from fourtrack.runtime.sleepers.impulse import (
@@ -314,11 +314,13 @@ def _step(imp, vehicle, r, t, N_sp, delta_sp, P0, C_H, k_H, law):
     n_t, m = r.shape
     L, nh = imp.memory, imp.n_max + 1
     B = block_size(L)
-    F = int(2 ** np.ceil(np.log2(L + B)))
+    F = fft_length(L, B, real=False)
     H = imp.kernels(slice(0, L))                                    # (nh, L, m, m)
     padded = np.zeros((nh, F, m, m), dtype=complex)
     padded[:, :L] = H
-    Hf = np.fft.fft(padded, axis=1)
+    # (F, nh m, m), contiguous: one batched product a frequency for every harmonic at once
+    Hf = np.ascontiguousarray(np.fft.fft(padded, axis=1).transpose(1, 0, 2, 3)).reshape(
+        F, nh * m, m)
     near = np.zeros((nh, B, m, m), dtype=complex)
     near[:, :min(B, L)] = H[:, :min(B, L)]
     # per harmonic the (m, (B-1) m) layout of contact/stepping, stacked: (nh m, (B-1) m)
@@ -358,7 +360,7 @@ def _step(imp, vehicle, r, t, N_sp, delta_sp, P0, C_H, k_H, law):
             comp[s] = delta_sp[s] + c - S @ N
             dx[s] = vehicle.x
         X = np.fft.fft(dN[b0:b1], n=F, axis=0)                      # (F, m)
-        y = np.fft.ifft((Hf @ X[None, :, :, None])[..., 0], axis=1)  # (nh, F, m)
-        future[:, b1:b0 + F] += y[:, b1 - b0:]
+        y = np.fft.ifft((Hf @ X[:, :, None]).reshape(F, nh, m), axis=0)   # (F, nh, m)
+        future[:, b1:b0 + F] += y[b1 - b0:].transpose(1, 0, 2)
     comp[0] = delta_sp[0]
     return dN, dx, du, comp

@@ -39,10 +39,20 @@ def block_size(L: int) -> int:
     return int(np.clip(2 ** np.round(np.log2(2 * np.sqrt(max(L, 1)))), 16, 1024))
 
 
+def fft_length(L: int, B: int, real: bool = True) -> int:
+    """The FFT length of the block convolution: at least ``L + B`` (a block's forces through
+    the ``L``-step responses never wrap around), the next length the FFT does fast (2, 3,
+    5-smooth: ``L = 1000, B = 64`` gives 1080, not 2048, halving the products in the
+    frequency domain)."""
+    from scipy.fft import next_fast_len
+
+    return int(next_fast_len(L + B, real=real))
+
+
 def stepping_bytes(n_steps: int, m: int, L: int, n_dofs: int) -> float:
     """Peak memory of :func:`step_passage` (bytes)."""
     B = block_size(L)
-    F = int(2 ** np.ceil(np.log2(L + B)))
+    F = fft_length(L, B)
     return (16.0 * (F // 2 + 1) * m * m + 8.0 * B * m * m + 8.0 * (n_steps + F) * m
             + 8.0 * n_steps * (4 * m + n_dofs))
 
@@ -52,7 +62,7 @@ def stepping_seconds(n_steps: int, m: int, L: int) -> float:
     (the Newton solve and the vehicle's step in Python) plus ``1.3e-10 m^2 (B + F log2 F /
     B)`` (measured: the paper's bogie 72 us a step, the ICE 3's 32 wheels 280 us)."""
     B = block_size(L)
-    F = int(2 ** np.ceil(np.log2(L + B)))
+    F = fft_length(L, B)
     return n_steps * (60e-6 + 1.3e-10 * m * m * (B + F * np.log2(F) / B))
 
 
@@ -63,7 +73,7 @@ def step_passage(imp: ContactImpulses, vehicle: Newmark, excitation: np.ndarray,
     n_t, m = excitation.shape
     L = imp.memory
     B = block_size(L)
-    F = int(2 ** np.ceil(np.log2(L + B)))
+    F = fft_length(L, B)
     n_dofs = vehicle.mats.M.shape[0]
     resources.check("the nonlinear passage", resources.BASELINE
                     + stepping_bytes(n_t, m, L, n_dofs),
