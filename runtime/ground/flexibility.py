@@ -13,7 +13,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from fourtrack.runtime import checks, resources
-from fourtrack.runtime.ground.layers import SoilLayer, surface_flexibility
+from fourtrack.runtime.ground.layers import (
+    SoilLayer,
+    flexibility_seconds,
+    surface_flexibility,
+)
 
 #: The table's lowest wavenumber (rad/m): a wavelength of 6000 km.
 KAPPA_MIN = 1e-6
@@ -55,11 +59,10 @@ def table_bytes(frequencies: int, nodes: int, dofs: int) -> float:
 
 
 def table_seconds(points: int, layers: int) -> float:
-    """Rough time (s) of :meth:`FlexibilityTable.build` on the reference 2-core machine:
-    ``H_zz`` costs ``2.2 + 4 n + 0.075 n^2`` microseconds a point on one core for ``n``
-    layers (measured, 65536 points: 10 us for 2 layers, 103 us for 20, 286 us for 40: the
-    layers' matrices, then the banded solve written densely), on every core."""
-    return points * (2.2 + 4.0 * layers + 0.075 * layers ** 2) * 1e-6 / resources.threads()
+    """Rough time (s) of :meth:`FlexibilityTable.build` on the reference 2-core machine: its
+    points at the flexibility's rate (:func:`~fourtrack.runtime.ground.layers.
+    flexibility_seconds`)."""
+    return flexibility_seconds(points, layers)
 
 
 @dataclass(frozen=True)

@@ -323,8 +323,14 @@ def fundamental_mode_seconds(frequencies: int, layers: int) -> float:
     """Rough time (s) of :func:`fundamental_mode` on the reference 2-core machine: 600 points
     a frequency and up to 60 bisections of each sign change (about ``14 + 0.7 n`` of them for
     ``n`` layers), at the flexibility's rate of
-    :func:`~fourtrack.runtime.ground.flexibility.table_seconds` (400 frequencies measured:
-    3.1 s for 2 layers, 7.3 s for 6, 52 s for 20; estimated 3.2, 9.8 and 51 s)."""
-    from fourtrack.runtime.ground.flexibility import table_seconds
+    :func:`flexibility_seconds` (400 frequencies measured: 3.1 s for 2 layers, 7.3 s for 6,
+    52 s for 20; estimated 3.2, 9.8 and 51 s)."""
+    return flexibility_seconds(frequencies * (600 + 60 * (14 + 0.7 * layers)), layers)
 
-    return table_seconds(frequencies * (600 + 60 * (14 + 0.7 * layers)), layers)
+
+def flexibility_seconds(points: int, layers: int) -> float:
+    """Rough time (s) of :func:`surface_flexibility` at ``points`` points on the reference
+    2-core machine: ``2.2 + 4 n + 0.075 n^2`` microseconds a point on one core for ``n``
+    layers (measured, 65536 points: 10 us for 2 layers, 103 us for 20, 286 us for 40: the
+    layers' matrices, then the banded solve written densely), on every core."""
+    return points * (2.2 + 4.0 * layers + 0.075 * layers ** 2) * 1e-6 / resources.threads()
