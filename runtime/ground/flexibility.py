@@ -58,13 +58,6 @@ def table_bytes(frequencies: int, nodes: int, dofs: int) -> float:
         4 * dofs ** 2 + 60) + 8.0 * min(frequencies, ROWS) * (4001 * 10 + nodes * 60))
 
 
-def table_seconds(points: int, layers: int) -> float:
-    """Rough time (s) of :meth:`FlexibilityTable.build` on the reference 2-core machine: its
-    points at the flexibility's rate (:func:`~fourtrack.runtime.ground.layers.
-    flexibility_seconds`)."""
-    return flexibility_seconds(points, layers)
-
-
 @dataclass(frozen=True)
 class FlexibilityTable:
     """``kappa H_zz(kappa, |omega_r|)`` tabulated on wavenumbers that resolve it, per frequency.
@@ -126,7 +119,7 @@ class FlexibilityTable:
         resources.check("the ground's flexibility table", table_bytes(w.size, n, dofs),
                         {"frequencies": f"{w.size}", "wavenumbers per frequency": f"{n}"},
                         "Use fewer frequencies, or a soil damping ratio that is not tiny.")
-        resources.check_time("the ground's flexibility table", table_seconds(
+        resources.check_time("the ground's flexibility table", flexibility_seconds(
             w.size * n, len(profile) - 1), {"frequencies": f"{w.size}",
                                             "wavenumbers per frequency": f"{n}",
                                             "soil layers": f"{len(profile) - 1}"},

@@ -42,6 +42,7 @@ import numpy as np
 from fourtrack.runtime import checks, resources
 from fourtrack.runtime.ground import layers
 from fourtrack.runtime.ground import stiffness as ground
+from fourtrack.runtime.ground.flexibility import MIN_DAMPING
 from fourtrack.runtime.ground.table import _nodes, _stencil
 
 #: Columns of :class:`FlexibilityPlane` per unit ``u``: everywhere, and ``WAVE_DENSITY / xi``
@@ -74,9 +75,9 @@ class FlexibilityPlane:
               ) -> FlexibilityPlane:
         """The plane for ``omega_min <= omega <= omega_max`` (rad/s, > 0)."""
         xi = min(layer.damping_ratio for layer in profile)
-        if xi < ground.MIN_DAMPING:
+        if xi < MIN_DAMPING:
             raise checks.InputValueError(
-                f"soil: damping_ratio = {xi:g} is below {ground.MIN_DAMPING:g}: the ground's "
+                f"soil: damping_ratio = {xi:g} is below {MIN_DAMPING:g}: the ground's "
                 "free waves would be poles on the real wavenumber axis")
         c_fast = max(layer.pressure_wave_speed for layer in profile)
         c_slow = min(layer.shear_wave_speed for layer in profile)

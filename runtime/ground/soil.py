@@ -25,8 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
+from fourtrack.runtime.ground.flexibility import MIN_DAMPING
 from fourtrack.runtime.ground.layers import SoilLayer
-from fourtrack.runtime.ground.stiffness import MIN_DAMPING
 from fourtrack.runtime.inputs import InputFileError, read_toml
 
 SOILS = Path(__file__).parent / "soils"

@@ -16,17 +16,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from fourtrack.runtime import checks, resources
-from fourtrack.runtime.ground.flexibility import (  # noqa: F401 (the table's names, also here)
+from fourtrack.runtime.ground.flexibility import (
     _CHUNK,
-    BASE_DENSITY,
     KAPPA_MIN,
-    MIN_DAMPING,
-    NEAR_FIELD,
     STRIP_EXTENT,
-    WAVE_DENSITY,
     FlexibilityTable,
-    table_bytes,
-    table_seconds,
 )
 from fourtrack.runtime.ground.layers import SoilLayer, surface_flexibility
 
@@ -248,7 +242,7 @@ def equivalent_stiffness(profile: Sequence[SoilLayer], k, omega, width: float,
     checks from 0.01 to 30 rad/m and 0.5 to 200 Hz at 2 % damping against the adaptive
     :func:`equivalent_stiffness_quad` gave at most 3.4e-6 (not a test).  The table resolves
     the peaks of the ground's free waves in proportion to the soil's least damping ratio;
-    below :data:`MIN_DAMPING` it is refused (the waves' poles would sit on the real axis).
+    below :data:`~fourtrack.runtime.ground.flexibility.MIN_DAMPING` it is refused (the waves' poles would sit on the real axis).
     """
     b = 0.5 * checks.real("equivalent_stiffness", "width", width, "m")
     if not (np.isfinite(b) and b > 0):

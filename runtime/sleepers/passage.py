@@ -234,15 +234,9 @@ def estimate_seconds(Q: int, offsets: int) -> float:
     integrated over panels that grow with the highest harmonic, so about ``Q^2.3``; the
     wheels' offsets other than 0 share one set of integrands, each adding its oscillating
     weights (measured at ``Q = 19``: a bogie 1.0-2.0 s, 16 wheels with 63 offsets 4.6 s,
-    32 with 135 6.7 s, 24 with 183 6.9 s; a bogie at ``Q = 50`` 13 s)."""
-    return 1.5 * (Q / 19) ** 2.3 * offset_factor(offsets)
-
-
-def offset_factor(offsets: int) -> float:
-    """How the oscillating quadrature's cost grows with the distances it is asked at (the
-    wheels' offsets), relative to one: ``1 + 0.21 (offsets - 1)^0.6`` (measured from 3 to
-    183 offsets; more distances also ask more panels of the estimate of the error)."""
-    return 1 + 0.21 * max(0, offsets - 1) ** 0.6
+    32 with 135 6.7 s, 24 with 183 6.9 s: ``1 + 0.21 (offsets - 1)^0.6``; a bogie at
+    ``Q = 50`` 13 s)."""
+    return 1.5 * (Q / 19) ** 2.3 * (1 + 0.21 * max(0, offsets - 1) ** 0.6)
 
 
 def _solve(A, K, e, Q, order, skip_zero):
