@@ -366,11 +366,15 @@ print(json.dumps({"estimate": estimate, "peak": peak}))
 def test_memory_estimate_of_a_passage_on_the_ground():
     """The memory plan's estimate against the measured peak resident memory of the passage
     in a fresh process: within a factor of two."""
+    import os
     import subprocess
     import sys
 
+    # a fresh process: not one limited to a thread by what an earlier test (Dask) left in
+    # this one's environment (measured: 1 thread peaks at 221-250 MB, 2 threads at 330 MB)
+    env = {k: v for k, v in os.environ.items() if k != "OMP_NUM_THREADS"}
     out = subprocess.run([sys.executable, "-c", MEASURE], capture_output=True, text=True,
-                         check=True, timeout=300)
+                         check=True, timeout=300, env=env)
     got = json.loads(out.stdout)
     assert 0.5 < got["estimate"] / got["peak"] < 2.0, got
 
