@@ -288,6 +288,28 @@ def test_run_json_contract(tmp_path, capsys):
     assert len(d["points"]) == 1
 
 
+def test_run_table_is_the_json_of_the_dataset(tmp_path, capsys):
+    """`fourtrack run` without outputs prints its table from the passage's arrays, without
+    the Dataset: every number equals the Dataset's (`--format json`) to the digits printed."""
+    path = hertz_scenario(tmp_path)
+    assert main(["run", str(path), "--format", "json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert main(["run", str(path)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    split = lines.index(next(x for x in lines if x.startswith("Hertz contact")))
+    table = [x.split() for x in lines[1:split]]
+    extremes = [x.replace("kN", "").replace("ms", "").split() for x in lines[split + 1:]]
+    assert len(table) == len(extremes) == len(d["wheels"]) >= 2
+    for w, row, ext in zip(d["wheels"], table, extremes, strict=True):
+        force = np.array(w["contact_force_N"])
+        assert float(row[2]) == pytest.approx(w["position_m"], abs=6e-4)
+        assert float(row[3]) == pytest.approx(w["static_load_N"] / 1e3, abs=6e-3)
+        assert float(row[4]) == pytest.approx(np.abs(force).max() / 1e3, abs=6e-4)
+        assert float(ext[2]) == pytest.approx(w["min_total_contact_force_N"] / 1e3, abs=6e-4)
+        assert float(ext[3]) == pytest.approx(w["max_total_contact_force_N"] / 1e3, abs=6e-4)
+        assert float(ext[4]) == pytest.approx(1e3 * w["contact_loss_s"], abs=6e-4)
+
+
 @pytest.mark.parametrize("contact, extra, fragments", [
     ('model = "soft"', "", ["model = 'soft'", "'linear'", "'hertz'"]),
     ('model = "linear"\ncoefficient = 1e11', "", ["coefficient", 'model = "hertz" only']),

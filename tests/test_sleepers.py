@@ -384,3 +384,18 @@ def test_the_quadrature_is_refused_over_the_memory_budget(monkeypatch):
     monkeypatch.setenv("FOURTRACK_MEMORY_GB", "0.01")
     with pytest.raises(ResourceError, match="wavenumber quadrature needs about .* GiB"):
         TRACK.moving_receptance(2 * np.pi * np.linspace(10.0, 100.0, 5), 30.0)
+
+
+def test_phi_series_and_closed_form_against_mpmath():
+    """The lattice sums' ``phi(u, t) = exp(-u t) / (1 - exp(-u)) - 1/u``: its Bernoulli series
+    (``|u| < 1``, exact Bernoulli numbers) and its closed form against 40-digit mpmath."""
+    import mpmath as mp
+
+    from fourtrack.runtime.sleepers.green import phi
+
+    mp.mp.dps = 40
+    u = np.array([1e-9, 1e-3 + 2e-3j, 0.3 - 0.4j, 0.99j, -0.7, 1.01, 2.0 + 5.0j, 30.0 - 1.0j])
+    for t in (0.0, 0.25, 0.5, 1.0):
+        ref = np.array([complex(mp.exp(-mp.mpc(z) * t) / (1 - mp.exp(-mp.mpc(z))) - 1 / mp.mpc(z))
+                        for z in u])
+        np.testing.assert_allclose(phi(u, t), ref, rtol=2e-14, atol=1e-15)

@@ -30,14 +30,32 @@ def paper(args: argparse.Namespace) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    from fourtrack.study import results, scenario
+    from fourtrack.study import plan as study
+    from fourtrack.study import scenario
 
     out = output_folder(args.out, args.force)
     sc = scenario.load_scenario(args.scenario)
     # refuses an insufficient window or memory before any solve; the run uses the plan as is
-    plan = results.plan_passages(sc) if sc.passage else None
+    plan = study.plan_passages(sc) if sc.passage else None
+    # a passage whose only output is the table below is summarised from its arrays: the
+    # Dataset (xarray, pandas and the dask they import) is 0.6 s of a 3 s run
+    table_only = (sc.passage and not args.out and args.format != "json"
+                  and sc.spectrum is None and not sc.output.receptance_hz)
     with progress(len(sc.speeds), "speeds", "speed") as bar:
-        ds = results.run(sc, bar.step, plan=plan)
+        if table_only:
+            from fourtrack.study.passage_arrays import in_window, passage_arrays
+
+            data, coords = passage_arrays(sc, study.simulations(sc, bar.step, plan))
+            values = {n: a for n, (_, a, _) in
+                      in_window(data, coords["time"][1], plan.window).items()}
+        else:
+            from fourtrack.study import results
+
+            ds = results.run(sc, bar.step, plan=plan)
+            values = {n: ds[n].values for n in ds.data_vars}
+    if table_only:
+        _print_passage(values, sc.speeds, hertz=sc.contact is not None)
+        return 0
     if args.out:
         from fourtrack import plots
 
@@ -61,35 +79,43 @@ def run(args: argparse.Namespace) -> int:
         print(f"stationary response to {ds.attrs['spectrum']} (RMS over the band):")
         print(f"{'speed (m/s)':>12}  {'wheel':>5}  {'force (kN)':>10}  {'wheel (mm)':>10}  "
               f"{'rail (mm)':>10}")
-        for v in sc.speeds:
-            d = ds.sel(speed=v)
-            for i in range(d.sizes["wheel"]):
-                print(f"{v:12g}  {i + 1:5d}  {float(d.rms_contact_force[i]) / 1e3:10.4g}  "
-                      f"{1e3 * float(d.rms_wheel_displacement[i]):10.4g}  "
-                      f"{1e3 * float(d.rms_rail_displacement[i]):10.4g}")
-    if "contact_force" not in ds:
-        return 0
-    print(f"{'speed (m/s)':>12}  {'wheel':>5}  {'l_i (m)':>8}  {'static (kN)':>11}  "
-          f"{'peak |N| (kN)':>13}  {'residual (m)':>12}")
-    for v in sc.speeds:
-        d = ds.sel(speed=v)
-        peak = np.abs(d.contact_force).max("time").values
-        for i in range(d.sizes["wheel"]):
-            print(f"{v:12g}  {i + 1:5d}  {float(d.wheel_position[i]):8.3f}  "
-                  f"{float(d.static_load[i]) / 1e3:11.2f}  {peak[i] / 1e3:13.3f}  "
-                  f"{float(d.contact_residual):12.2e}")
-    if "contact_model" in ds.attrs and ds.attrs["contact_model"].startswith("hertz"):
-        print("Hertz contact, loss of contact allowed: smallest and largest total force, time "
-              "without contact")
-        for v in sc.speeds:
-            d = ds.sel(speed=v)
-            for i in range(d.sizes["wheel"]):
-                print(f"{v:12g}  {i + 1:5d}  {float(d.min_total_contact_force[i]) / 1e3:9.3f} kN"
-                      f"  {float(d.max_total_contact_force[i]) / 1e3:9.3f} kN"
-                      f"  {1e3 * float(d.contact_loss_duration[i]):8.3f} ms")
+        force, wheel, rail = (values[f"rms_{n}"] for n in
+                              ("contact_force", "wheel_displacement", "rail_displacement"))
+        for s, v in enumerate(sc.speeds):
+            for i in range(ds.sizes["wheel"]):
+                print(f"{v:12g}  {i + 1:5d}  {force[s, i] / 1e3:10.4g}  "
+                      f"{1e3 * wheel[s, i]:10.4g}  {1e3 * rail[s, i]:10.4g}")
+    if "contact_force" in ds:
+        _print_passage(values, sc.speeds, hertz=ds.attrs.get("contact_model", "")
+                       .startswith("hertz"))
     if args.out:
         print(f"results in {args.out}/")
     return 0
+
+
+def _print_passage(values: dict[str, np.ndarray], speeds, hertz: bool) -> None:
+    """The passage's table: each wheel's position, static load, peak dynamic force and the
+    contact residual; with a Hertz contact the smallest and largest total force and the time
+    without contact.  ``values``: the arrays of the passage's variables, by name."""
+    print(f"{'speed (m/s)':>12}  {'wheel':>5}  {'l_i (m)':>8}  {'static (kN)':>11}  "
+          f"{'peak |N| (kN)':>13}  {'residual (m)':>12}")
+    peak = np.abs(values["contact_force"]).max(axis=1)
+    position, static, residual = (values[n] for n in
+                                  ("wheel_position", "static_load", "contact_residual"))
+    for s, v in enumerate(speeds):
+        for i in range(len(position)):
+            print(f"{v:12g}  {i + 1:5d}  {position[i]:8.3f}  {static[i] / 1e3:11.2f}  "
+                  f"{peak[s, i] / 1e3:13.3f}  {residual[s]:12.2e}")
+    if not hertz:
+        return
+    print("Hertz contact, loss of contact allowed: smallest and largest total force, time "
+          "without contact")
+    low, high, lost = (values[n] for n in ("min_total_contact_force", "max_total_contact_force",
+                                           "contact_loss_duration"))
+    for s, v in enumerate(speeds):
+        for i in range(len(position)):
+            print(f"{v:12g}  {i + 1:5d}  {low[s, i] / 1e3:9.3f} kN  {high[s, i] / 1e3:9.3f} kN"
+                  f"  {1e3 * lost[s, i]:8.3f} ms")
 
 
 def receptance(args: argparse.Namespace) -> int:

@@ -17,6 +17,7 @@ from fourtrack.runtime.passage.simulation import (
 from fourtrack.runtime.passage.stationary import stationary_response
 from fourtrack.runtime.track.track import Track
 from fourtrack.runtime.vehicle.train import Train
+from fourtrack.study.passage_arrays import dof_names, in_window, passage_arrays
 from fourtrack.study.scenario import Scenario
 
 CONVENTIONS = ("SI units; half track (one rail); displacements positive downward; contact "
@@ -27,81 +28,23 @@ CONVENTIONS = ("SI units; half track (one rail); displacements positive downward
 Step = Callable[[str], None]
 
 
-def _dof_names(scenario: Scenario) -> tuple[list[str], list[str]]:
-    names, units = [], []
-    for i, veh in enumerate(scenario.train.vehicles):
-        for dof in veh.module.DOFS:
-            names.append(f"vehicle_{i + 1}.{dof}")
-            units.append("rad" if dof.endswith(".pitch") else "m")
-    return names, units
+def _variable(dims, data, attrs: dict) -> xr.Variable:
+    """A Variable of a numpy array, made without xarray's conversion of arbitrary data: that
+    looks for dask arrays and so imports dask.array (0.4 s, a third of a short run)."""
+    return xr.Variable(dims, np.asarray(data), attrs, fastpath=True)
 
 
-def passage_dataset(scenario: Scenario, sims: Sequence[Simulation]) -> xr.Dataset:
-    """The Dataset of :func:`run` from one :class:`Simulation` per speed (same time axis)."""
-    s0 = sims[0]
+def passage_dataset(scenario: Scenario, sims: Sequence[Simulation],
+                    window: tuple[float, float] | None = None) -> xr.Dataset:
+    """The Dataset of :func:`run` from one :class:`Simulation` per speed (same time axis),
+    cut to the output ``window`` (s) if given."""
+    data, coords = passage_arrays(scenario, sims)
+    if window is not None:
+        time = coords["time"][1]
+        data, coords = in_window(data, time, window), in_window(coords, time, window)
     track, train = scenario.track, scenario.train
-    m = len(s0.positions)
-    dof_names, dof_units = _dof_names(scenario)
-
-    def stack(attr: str) -> np.ndarray:
-        return np.stack([getattr(s, attr) for s in sims])
-
-    def var(dims, data, units, long_name):
-        return (dims, data, {"units": units, "long_name": long_name})
-
-    T, W, L, P = "time", "wheel", "layer", "point"
-    data = {
-        "wheel_position": var(W, s0.positions, "m", "l_i: distance behind the leading wheel"),
-        "static_load": var(W, s0.static_load, "N", "static wheel load on a rigid rail"),
-        "contact_force": var(("speed", T, W), stack("contact_force"), "N",
-                             "dynamic contact force, positive downward on the rail"),
-        "wheel_displacement": var(("speed", T, W), stack("wheel_displacement"), "m",
-                                  "dynamic wheel displacement, positive downward"),
-        "rail_displacement": var(("speed", T, W), stack("rail_displacement"), "m",
-                                 "dynamic rail displacement at the moving contact"),
-        "irregularity": var(("speed", T, W), stack("irregularity"), "m",
-                            "rail irregularity dw under the wheel, positive = depression"),
-        "layer_displacement": var(("speed", T, L, W), stack("layer_displacement"), "m",
-                                  "dynamic displacement of every layer under the contacts"),
-        "vehicle_displacement": var(
-            ("speed", T, "dof"), np.stack([np.concatenate(s.vehicle_dofs, axis=1) for s in sims]),
-            "m or rad (see dof_unit)",
-            "vehicle DOFs: heave positive downward; pitch moves a point ahead of the centre down"),
-        "rail_dead_load": var(("speed", W), stack("rail_dead_load"), "m",
-                              "rail under each wheel from the moving dead load"),
-        "min_total_contact_force": var(
-            ("speed", W), np.stack([s.contact_loss()[0] for s in sims]), "N",
-            "smallest static + dynamic contact force; below zero the wheel would lift off "
-            "(the model assumes permanent contact)"),
-        "max_total_contact_force": var(
-            ("speed", W), np.stack([s.total_contact_force.max(axis=0) for s in sims]), "N",
-            "largest static + dynamic contact force"),
-        "contact_loss_duration": var(
-            ("speed", W), np.stack([s.contact_loss()[1] for s in sims]), "s",
-            "time with a total contact force below zero (0: contact kept)"),
-        "contact_residual": var("speed", np.array([s.contact_residual for s in sims]), "m",
-                                "max |w_wheel - w_rail - dw| over time (eq. 23 check)"),
-        "point_displacement": var(("speed", T, P), stack("point_displacement"), "m",
-                                  "dynamic rail displacement at fixed x (NaN: not computed)"),
-        "point_dead_load": var(("speed", T, P), stack("point_dead_load"), "m",
-                               "rail displacement at fixed x from the moving dead load"),
-        "snapshot": var(("speed", "snapshot_time", L, "x"), stack("snapshots"), "m",
-                        "dynamic deflection of every layer along the track"),
-        "snapshot_dead_load": var(("speed", "snapshot_time", L, "x"), stack("snapshot_dead_load"),
-                                  "m", "deflection of every layer from the moving dead load"),
-    }
-    coords = {
-        "speed": ("speed", np.array(scenario.speeds), {"units": "m/s"}),
-        "time": (T, s0.time, {"units": "s", "long_name": "t; leading wheel at x = 0 at t = 0"}),
-        "wheel": (W, np.arange(1, m + 1), {"long_name": "wheel number, front to back"}),
-        "layer": (L, list(track.layers), {"long_name": "track layer, top first"}),
-        "point": (P, s0.points, {"units": "m", "long_name": "fixed position x"}),
-        "snapshot_time": ("snapshot_time", s0.snapshot_times, {"units": "s"}),
-        "x": ("x", s0.snapshot_x, {"units": "m", "long_name": "position along the track"}),
-        "dof": ("dof", dof_names),
-        "dof_unit": ("dof", dof_units),
-    }
-    ds = xr.Dataset(data, coords=coords)
+    ds = xr.Dataset({n: _variable(*v) for n, v in data.items()},
+                    coords={n: _variable(*v) for n, v in coords.items()})
     # every interval without contact, per speed and wheel: ragged, so JSON in an attribute
     ds.attrs["contact_losses"] = json.dumps([s.contact_losses() for s in sims])
     hertz = scenario.contact is not None
@@ -109,9 +52,6 @@ def passage_dataset(scenario: Scenario, sims: Sequence[Simulation]) -> xr.Datase
                                  f"{scenario.contact.source}" if hertz else
                                  "linear: permanent contact (the vehicle's contact springs, or "
                                  "rigid)")
-    if hertz:
-        ds["min_total_contact_force"].attrs["long_name"] = "smallest total contact force"
-        ds["contact_loss_duration"].attrs["long_name"] = "time without contact"
     if isinstance(scenario.irregularity, Harmonic):
         ds.attrs["steady_state_wavelength_m"] = scenario.irregularity.wavelength
     ds.attrs.update(
@@ -244,7 +184,7 @@ def stationary_dataset(scenario: Scenario, n: int = 2001) -> xr.Dataset:
         data[f"band_level_{name}"] = (("speed", "band_frequency", "wheel"), levels,
                                       {"units": ref_name, "long_name":
                                        f"one-third-octave band level, {name}"})
-    dof_names, dof_units = _dof_names(scenario)
+    names, units = dof_names(scenario)
     data["psd_vehicle_displacement"] = (
         ("speed", "psd_frequency", "dof"),
         np.stack([np.concatenate([on_grid(r, S) for S in r.vehicle_psd], axis=1)
@@ -262,7 +202,7 @@ def stationary_dataset(scenario: Scenario, n: int = 2001) -> xr.Dataset:
         "band_frequency": ("band_frequency", np.array(centres),
                            {"units": "Hz", "long_name": "one-third-octave band centre"}),
         "wheel": ("wheel", np.arange(1, m + 1)),
-        "dof": ("dof", dof_names), "dof_unit": ("dof", dof_units)})
+        "dof": ("dof", names), "dof_unit": ("dof", units)})
     ds.attrs.update(**parameter_attrs(scenario.track, scenario.train))
     ds.attrs.update(spectrum=sp.name or type(sp).__name__,
                     spectrum_band_rad_per_m=f"{band[0]:.6g} .. {band[1]:.6g}",

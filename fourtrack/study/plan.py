@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
 from fourtrack._version import __version__
 from fourtrack.runtime import resources
@@ -21,14 +21,12 @@ from fourtrack.runtime.passage.simulation import (
     steady_state,
 )
 from fourtrack.runtime.sleepers.track import SleeperTrack
-from fourtrack.study.datasets import (
-    CONVENTIONS,
-    Step,
-    passage_dataset,
-    receptance_dataset,
-    stationary_dataset,
-)
 from fourtrack.study.scenario import Scenario
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+    from fourtrack.study.datasets import Step
 
 
 @dataclass(frozen=True)
@@ -248,6 +246,10 @@ def run(scenario: Scenario, step: Step | None = None,
     ``step`` is called after each speed with a short text (progress reporting); ``plan``
     the :func:`plan_passages` of this scenario, if the caller has it already.
     """
+    # xarray (and the dask it imports) only where a Dataset is made: the command line's
+    # summary of a passage reads `simulations` without it
+    from fourtrack.study.datasets import CONVENTIONS, receptance_dataset, stationary_dataset
+
     _check_soil_study(scenario)
     o = scenario.output
     parts = [_passage(scenario, step, plan)] if scenario.passage else []
@@ -266,8 +268,17 @@ def run(scenario: Scenario, step: Step | None = None,
 def _passage(scenario: Scenario, step: Step | None,
              plan: StudyPlan | None = None) -> xr.Dataset:
     """One passage per speed on the common time grid, cut to the output window."""
-    o = scenario.output
+    from fourtrack.study.datasets import passage_dataset
+
     plan = plan or plan_passages(scenario)
+    return passage_dataset(scenario, simulations(scenario, step, plan), plan.window)
+
+
+def simulations(scenario: Scenario, step: Step | None, plan: StudyPlan) -> list[Simulation]:
+    """One passage per speed of the scenario on the ``plan``'s common time grid (whole, not
+    yet cut to the output window)."""
+    _check_soil_study(scenario)
+    o = scenario.output
     sims: list[Simulation] = []
     if scenario.soil is not None:
         from fourtrack.runtime.ground import moving_green
@@ -318,6 +329,4 @@ def _passage(scenario: Scenario, step: Step | None,
                 wheel_irregularities=scenario.wheel_irregularities, grid=plan[v]))
         if step:
             step(f"v = {v:g} m/s")
-    ds = passage_dataset(scenario, sims)
-    lo, hi = plan.window
-    return ds.isel(time=np.nonzero((ds.time.values >= lo) & (ds.time.values <= hi))[0])
+    return sims

@@ -33,6 +33,7 @@ from __future__ import annotations
 # their names stay importable from here
 from fourtrack.study.datasets import (  # noqa: F401
     CONVENTIONS,
+    Step,
     dumps,
     parameter_attrs,
     parameters_json,
@@ -45,7 +46,6 @@ from fourtrack.study.datasets import (  # noqa: F401
 )
 from fourtrack.study.files import save_csv, staged_output, write_csv, write_netcdf  # noqa: F401
 from fourtrack.study.plan import (  # noqa: F401
-    Step,
     StudyPlan,
     common_time,
     output_window,

@@ -30,14 +30,26 @@ from __future__ import annotations
 import functools
 from collections.abc import Mapping
 from dataclasses import dataclass
+from fractions import Fraction
+from math import comb
 from types import ModuleType
 
 import numpy as np
-from scipy.special import bernoulli, comb
 
 #: Terms of the series of :func:`phi` (used for ``|u| < 1``: error below 1e-15).
 _TERMS = 20
-_B = bernoulli(_TERMS)
+
+
+def _bernoulli_numbers(n: int) -> list[float]:
+    """``B_0 .. B_n`` (``B_1 = -1/2``) exactly, by ``sum_{j<=m} C(m+1, j) B_j = 0``: 21
+    fractions, so the runtime does not import scipy.special (0.2 s) for them."""
+    B = [Fraction(1)]
+    for m in range(1, n + 1):
+        B.append(-sum(comb(m + 1, j) * B[j] for j in range(m)) / (m + 1))
+    return [float(b) for b in B]
+
+
+_B = _bernoulli_numbers(_TERMS)
 _FACT = np.cumprod(np.concatenate([[1.0], np.arange(1, _TERMS + 1)]))
 
 
