@@ -100,8 +100,9 @@ depth = 1.0e-3
 
 class RealTrain:
     """``fourtrack-ice3-8car-300kmh``: the ICE 3 by name (32 axles, 200.3 m) at 300 km/h over
-    the 2 m dip on the slab track, at the defaults: the solve (``simulate``), and
-    ``fourtrack run`` end to end in a new process (files and figures included)."""
+    the 2 m dip on the slab track, at the defaults: the solve (``simulate``), ``fourtrack
+    run`` end to end in a new process as typed (the table; the issue's target, <= 3 s) and
+    with ``--out`` (files and figures included)."""
 
     number, repeat, warmup_time, timeout = 1, 2, 0, 600
 
@@ -116,6 +117,13 @@ class RealTrain:
     def time_simulate(self):
         fourtrack.simulate(self.track, self.train, 83.333333, fourtrack.CosineDip(-1.0, 2.0,
                                                                                    1e-3))
+
+    def time_run_cli_defaults(self):
+        import subprocess
+        import sys
+
+        exe = Path(sys.executable).with_name("fourtrack")
+        subprocess.run([str(exe), "run", str(self.path)], check=True, capture_output=True)
 
     def time_run_cli(self):
         import subprocess
