@@ -339,3 +339,25 @@ def test_api_refuses_with_its_own_errors(parts, call, error, fragment):
         call(parts)
     assert type(info.value).__module__.startswith("fourtrack"), type(info.value)
     assert fragment in str(info.value)
+
+
+@pytest.mark.parametrize("argv, fragments", [
+    (["receptance", "slab_track", "--parameters", "slab_track_paper", "--speeds", "0",
+      "--frequencies", "10,20"], ["slab_track", "v = 0 m/s", "f = 10 to 20 Hz", "ill-conditioned"]),
+    (["critical-speed", "slab_track", "--parameters", "slab_track_paper"],
+     ["slab_track", "were not found", "degree 8"]),
+])
+def test_a_root_finder_failure_is_an_input_error_naming_the_track(monkeypatch, capsys, argv,
+                                                                 fragments):
+    """Poles that the root finder cannot find (a deep or ill-conditioned stack) end in exit 2
+    with one line naming the track, the speed and the frequencies, not an internal error."""
+    from fourtrack.runtime.track import stack
+
+    def fail(self, degree):
+        raise ArithmeticError("the poles did not converge at 1 of 2 frequencies")
+
+    monkeypatch.setattr(stack.MovingStack, "poles", fail)
+    code, err = run_cli(argv, capsys)
+    assert code == 2 and "internal error" not in err, err
+    for fragment in fragments:
+        assert fragment in err, (fragment, err)

@@ -260,3 +260,37 @@ def test_mass_layers_run_and_warn_once_with_their_resonances():
     assert f"ballast {ballast:.4g} Hz" in str(notes[0].message)
     assert sim.contact_residual < 1e-4 * 1e-3 and np.all(np.isfinite(sim.contact_force))
     assert np.all(track.critical_speeds() > 80.0)
+
+
+def test_normalised_assembly_of_a_stack_too_deep_for_plain_coefficients(rng):
+    """48 layers whose entries are ~1e10: the plain coefficients of det K' overflow; the
+    normalised ones give every ``w_j / p = d_0 (K'^-1)_j0`` at a point ``k``, against a dense
+    solve of the tridiagonal K' typed in from its entries."""
+    from fourtrack.runtime.track.polynomials import horner
+
+    n = 48
+    def poly(deg, size):
+        return (size * (1 + rng.random(deg + 1)) * np.exp(2j * np.pi * rng.random(deg + 1)))[None]
+
+    diagonal = [poly(4, 1e10) for _ in range(n)]
+    scales = [poly(2, 1.0) for _ in range(n)]
+    supports = [poly(1, 1e8) for _ in range(n)]
+    with np.errstate(all="ignore"):
+        plain = stack.assemble(diagonal, scales, supports)[1]
+    assert not np.all(np.isfinite(plain))            # the failure the normalisation mends
+    num, den = stack.assemble(diagonal, scales, supports, normalise=True)
+    assert np.all(np.isfinite(num)) and np.all(np.isfinite(den))
+    kk = np.array([[0.7 + 0.3j]])
+    val = lambda p: horner(p, kk)[0][0, 0]  # noqa: E731
+    a, d, z = ([val(p) for p in group] for group in (diagonal, scales, supports))
+    K = np.diag(a).astype(complex)
+    for j in range(n - 1):
+        K[j, j + 1], K[j + 1, j] = -z[j] * d[j], -z[j] * d[j + 1]
+    expect = d[0] * np.linalg.solve(K, np.eye(n)[:, 0])
+    got = np.array([val(num[j]) for j in range(n)]) / val(den)
+    np.testing.assert_allclose(got, expect, rtol=1e-9, atol=1e-12 * np.abs(expect).max())
+    # four layers, where the plain coefficients do not overflow: the same ratios
+    (pn, pd), (nn, nd) = (stack.assemble(diagonal[:4], scales[:4], supports[:4], normalise=b)
+                          for b in (False, True))
+    np.testing.assert_allclose([val(nn[j]) / val(nd) for j in range(4)],
+                               [val(pn[j]) / val(pd) for j in range(4)], rtol=1e-12)

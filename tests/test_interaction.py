@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -181,6 +183,22 @@ def test_critical_speed_warning(slab):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         dead_load(slab, train, 0.9 * vc, np.zeros(1), 0.0)
+
+
+def test_critical_speed_warning_scans_only_up_to_the_speed():
+    """A passage's check scans the speeds up to its own (0.5 m/s grid), not to 2000 m/s: the
+    critical speeds it names are the whole scan's below that speed (to the digits printed)."""
+    from fourtrack.runtime.track.track import CriticalSpeedWarning, Track
+
+    full = Track.from_catalog("slab_track_hbl", "slab_track_hbl_german").critical_speeds()
+    fresh = Track.from_catalog("slab_track_hbl", "slab_track_hbl_german")
+    v = 0.5 * (full[2] + full[3])
+    with pytest.warns(CriticalSpeedWarning) as caught:
+        fresh.check_speed(v)
+    assert "_critical_speeds" not in fresh.__dict__          # the whole scan was not made
+    named = re.search(r"those up to v: \[([^\]]*)\]", str(caught[0].message)).group(1)
+    np.testing.assert_allclose([float(x) for x in named.split(",")], full[:3], rtol=0, atol=6e-4)
+    assert f"lowest critical speed {full[0]:.6g} m/s" in str(caught[0].message)
 
 
 def test_contact_spring_user_vehicle(slab, tmp_path):

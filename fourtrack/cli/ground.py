@@ -11,14 +11,12 @@ import numpy as np
 from fourtrack.cli.common import InputError, output_folder, staged, track_of
 from fourtrack.runtime.ground.soil import CONTACT_WIDTH_RANGE
 
-#: The fastest speed a critical-speed scan may reach (m/s).
-MAX_SPEED = 2000.0
-
 
 def critical_speed(args: argparse.Namespace) -> int:
     import json
 
     from fourtrack.study import critical_speed, results
+    from fourtrack.study.critical_speed import MAX_SPEED
 
     out = output_folder(args.out, args.force)
     if (args.soil is None) != (args.contact_width is None):

@@ -20,6 +20,11 @@ from fourtrack.runtime.ground.soil import SoilProfile
 from fourtrack.runtime.track import critical
 from fourtrack.study.datasets import CONVENTIONS
 
+#: The fastest speed a critical-speed scan reaches (m/s): trains run below 150 m/s, the
+#: fastest soils' waves are below 2000 m/s, and near a beam layer's shear wave speed (some
+#: 2000 m/s for concrete) the moving-load problem leaves the beam model's validity.
+MAX_SPEED = 2000.0
+
 #: Frequencies (rad/s) of the dispersion view.
 DISPERSION_OMEGA = np.geomspace(0.5, 2000.0, 400)
 
@@ -49,8 +54,8 @@ def study(track, soil: SoilProfile | None = None, contact_width: float | None = 
     """The critical-speed study of ``track`` (on ``soil`` under a contact ``contact_width``
     m wide when given; the track's own foundation otherwise).  The amplification is scanned
     over ``speed_range`` (m/s; default 1 m/s to 1.5 x the fastest wave: the soil's P wave,
-    or the undamped track's highest critical speed) at ``n_scan`` speeds, its peaks refined
-    to 1e-3."""
+    or the undamped track's highest critical speed, at most ``MAX_SPEED``) at ``n_scan``
+    speeds, its peaks refined to 1e-3."""
     omega = DISPERSION_OMEGA
     c_track = tog.track_dispersion(track, omega)
     if soil is None:
@@ -60,14 +65,14 @@ def study(track, soil: SoilProfile | None = None, contact_width: float | None = 
                 f"{track.module.SUPPORTS[-1]!r} is an impedance): give the soil under it "
                 "(--soil SOIL --contact-width W)")
         undamped = track.critical_speeds()
-        v_lo, v_hi = speed_range or (1.0, 1.5 * float(undamped.max()) if undamped.size
-                                     else 2000.0)
+        v_lo, v_hi = speed_range or (1.0, min(1.5 * float(undamped.max()), MAX_SPEED)
+                                     if undamped.size else MAX_SPEED)
         peaks, v, a = critical.amplification_peaks(
             lambda s: critical.amplification(track, s), v_lo, v_hi, n_scan)
         return CriticalSpeedStudy(track, None, None, peaks, v, a, (v_lo, v_hi), None, None,
                                   undamped, omega, c_track, np.full(omega.size, np.nan))
     tg = tog.TrackOnGround(track, soil, contact_width)
-    v_lo, v_hi = speed_range or (1.0, 1.5 * tog.largest_wave_speed(tg))
+    v_lo, v_hi = speed_range or (1.0, min(1.5 * tog.largest_wave_speed(tg), MAX_SPEED))
     peaks, v, a = tog.critical_speeds(tg, v_lo, v_hi, n_scan)
     c_soil = layers.fundamental_mode(soil.layers, omega)
     c_disp, w_disp = tog.dispersion_critical_speed(track, soil, omega, (c_track, c_soil))

@@ -20,7 +20,6 @@ from types import ModuleType
 
 import numpy as np
 
-from fourtrack.runtime.track import roots as _roots
 from fourtrack.runtime.track import stack
 
 
@@ -31,12 +30,10 @@ def _undamped(module: ModuleType, params: Mapping[str, float]) -> dict[str, floa
 
 def _n_real_roots(module: ModuleType, params: Mapping[str, float], v: np.ndarray) -> np.ndarray:
     ms = stack.MovingStack.of(module, np.zeros_like(v), v, params)
-    den = ms.expanded()[1]
-    guess = _roots.companion_roots(den)
-    # polish on the continued fraction's values; keep the companion roots where the
-    # iteration does not settle (a double root at a touching speed converges slowly)
-    polished, ok = _roots.aberth(ms.log_derivative, guess)
-    s = np.where(ok[:, None], polished, guess)
+    # the roots continued along the speeds from companion solves every STRIDE-th speed,
+    # polished on the continued fraction's values; where the iteration does not settle (a
+    # double root at a touching speed converges slowly) the companion roots are kept
+    s = ms.roots(ms.degree(), strict=False)
     # A real polynomial: roots are real or come in conjugate pairs; a double root at the
     # touching speed splits by ~sqrt(eps), hence the loose tolerance.
     return np.sum(np.abs(s.imag) <= 1e-6 * np.abs(s), axis=-1)
@@ -56,6 +53,10 @@ def local_resonances(module: ModuleType, params: Mapping[str, float]) -> dict[st
         k = sum(float(params.get(s, 0.0)) for s in springs)
         out[name] = float(np.sqrt(k / float(params[f"rhoA_{name}"])) / (2 * np.pi))
     return out
+
+
+#: The scan's speed step (m/s): the default 4001 speeds up to 2000 m/s.
+CRITICAL_GRID_STEP = 2000.0 / 4001
 
 
 def critical_speeds(module: ModuleType, params: Mapping[str, float], v_max: float = 2000.0,

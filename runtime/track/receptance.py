@@ -109,6 +109,25 @@ class PoleExpansion:
         return self.greens(positions[None, :] - positions[:, None], layer)
 
 
+def _wave_speeds_note(module: ModuleType, params: Mapping[str, float], v: float) -> str:
+    """What makes the roots hard to find, in words: a speed near a Timoshenko layer's shear
+    or bending wave speed (the kernel's leading coefficient vanishes there and roots run
+    off to infinity), else the stack's conditioning."""
+    speeds = {}
+    for layer, kind in zip(module.LAYERS, module.LAYER_KINDS, strict=True):
+        if kind == "timoshenko":
+            p = {q: float(params.get(f"{q}_{layer}", np.nan)) for q in ("EI", "GA", "rhoA", "rhoI")}
+            speeds[layer] = min(np.sqrt(p["GA"] / p["rhoA"]), np.sqrt(p["EI"] / p["rhoI"]))
+    near = {n: c for n, c in speeds.items() if np.isfinite(c) and abs(v) >= 0.8 * c}
+    if near:
+        listed = ", ".join(f"{n} {c:.5g} m/s" for n, c in near.items())
+        return (f"The speed is near or above the shear or bending wave speed of layers "
+                f"{listed}, where the beam model's leading term vanishes: give a lower speed")
+    return ("The stack is too ill-conditioned for double precision there: layers whose "
+            "masses and stiffnesses differ by many orders of magnitude, or very many nearly "
+            "identical layers; merge layers or give fewer")
+
+
 def pole_expansion(module: ModuleType, params: Mapping[str, float], Omega: np.ndarray,
                    v: float) -> PoleExpansion:
     """Poles and residues of every layer's moving-frame kernel, for all ``Omega`` at once."""
@@ -123,7 +142,14 @@ def pole_expansion(module: ModuleType, params: Mapping[str, float], Omega: np.nd
         raise TrackIntegralError(
             f"at v = {float(v):g} m/s the kernel w/p does not decay like 1/k^2 (numerator "
             "degree too high for the denominator): the wavenumber integral diverges")
-    roots, residues = ms.poles(degree)
+    try:
+        roots, residues = ms.poles(degree)
+    except (ArithmeticError, np.linalg.LinAlgError) as exc:
+        raise TrackIntegralError(
+            f"{module.NAME}: the poles of the track's kernel (degree {degree} in k, "
+            f"{len(module.LAYERS)} layers) were not found at v = {float(v):g} m/s, "
+            f"f = {Omega.real.min() / (2 * np.pi):.6g} to {Omega.real.max() / (2 * np.pi):.6g} "
+            f"Hz ({exc}). {_wave_speeds_note(module, params, float(v))}") from None
     near_real = np.abs(roots.imag) <= REAL_AXIS_TOL * np.abs(roots)
     if np.any(near_real):
         i = int(np.argmax(near_real.any(axis=-1)))

@@ -73,10 +73,7 @@ def companion_roots(den: np.ndarray) -> np.ndarray:
     polynomial, two Newton steps on the scaled polynomial against the eigensolver's error.
     """
     n = den.shape[-1] - 1
-    k0 = (np.abs(den[..., -1]) / np.abs(den[..., 0])) ** (1.0 / n)
-    k0 = np.where(np.isfinite(k0) & (k0 > 0), k0, 1.0)
-    scaled = den * k0[..., None] ** np.arange(n, -1, -1)
-    monic = scaled / scaled[..., :1]
+    monic, k0 = scaled_monic(den)
     companion = np.zeros(den.shape[:-1] + (n, n), dtype=complex)
     companion[..., 0, :] = -monic[..., 1:]
     idx = np.arange(n - 1)
@@ -84,6 +81,25 @@ def companion_roots(den: np.ndarray) -> np.ndarray:
     roots = np.linalg.eigvals(companion)
     polished = newton(monic.reshape(-1, n + 1), roots.reshape(-1, n), 2)[0]
     return polished.reshape(roots.shape) * k0[..., None]
+
+
+def scaled_monic(den: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The monic polynomials in ``s = k / k0`` of ``den`` (..., n+1) and the scales ``k0``
+    that give them leading and constant coefficients of equal magnitude.
+
+    Formed in logarithms: a deep stack's ``k0^n`` alone overflows (degree 128 and up), while
+    the scaled coefficients are moderate by construction."""
+    n = den.shape[-1] - 1
+    size = np.abs(den)
+    with np.errstate(divide="ignore"):
+        logs = np.log(size)
+    log_k0 = (logs[..., -1] - logs[..., 0]) / n
+    log_k0 = np.where(np.isfinite(log_k0), log_k0, 0.0)
+    phase = np.divide(den, size, out=np.zeros(den.shape, dtype=complex), where=size > 0)
+    power = np.arange(n + 1)
+    monic = (phase / phase[..., :1]) * np.exp(logs - logs[..., :1]
+                                              - power * log_k0[..., None])
+    return monic, np.exp(log_k0)
 
 
 def continued_roots(den: np.ndarray) -> np.ndarray:
@@ -98,10 +114,7 @@ def continued_roots(den: np.ndarray) -> np.ndarray:
     N, n = den.shape[0], den.shape[-1] - 1
     if N < 4 * STRIDE or n < 2:
         return companion_roots(den)
-    k0 = (np.abs(den[:, -1]) / np.abs(den[:, 0])) ** (1.0 / n)
-    k0 = np.where(np.isfinite(k0) & (k0 > 0), k0, 1.0)
-    scaled = den * k0[:, None] ** np.arange(n, -1, -1)
-    coeffs = scaled / scaled[:, :1]
+    coeffs, k0 = scaled_monic(den)
     solved = np.arange(0, N, STRIDE)
     if solved[-1] != N - 1:
         solved = np.append(solved, N - 1)
@@ -159,7 +172,7 @@ def aberth(log_derivative: LogDerivative, roots: np.ndarray, steps: int = 30
     last = np.full(N, np.inf)
     for _ in range(steps):
         z = roots[active]
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             w = 1.0 / log_derivative(active, z)              # p / p'
             diff = z[:, :, None] - z[:, None, :]
             diff[:, np.arange(n), np.arange(n)] = np.inf

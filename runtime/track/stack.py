@@ -26,7 +26,7 @@ vanish exactly).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
 from types import ModuleType
@@ -34,47 +34,7 @@ from types import ModuleType
 import numpy as np
 
 from fourtrack.runtime.track import roots as _roots
-from fourtrack.runtime.track.polynomials import horner, pad_front, padded, polymul, polysub
-
-
-def assemble(diagonal: Sequence[np.ndarray], scales: Sequence[np.ndarray],
-             supports: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """Numerators of ``w_j / p`` and their common denominator from the stack's entries.
-
-    Parameters
-    ----------
-    diagonal, scales : sequences of n arrays (..., degree + 1)
-        ``K'_jj`` and ``d_j`` as polynomials in ``k``, highest power first.
-    supports : sequence of at least n - 1 arrays
-        ``z_j`` between layer ``j`` and ``j + 1`` (a last, foundation entry is ignored).
-
-    Returns
-    -------
-    num : ndarray (n, ..., W)
-        ``d_0 cof_0j``, left-padded with zeros to the widest numerator.
-    den : ndarray (..., D + 1)
-        ``det K' = phi_0``.
-    """
-    n = len(diagonal)
-    # phi_{j+1} for j = n-1 .. 0, built from the bottom
-    phi_next, phi_after = np.ones(diagonal[-1].shape[:-1] + (1,), diagonal[-1].dtype), None
-    trailing = [phi_next]  # trailing[i] = phi_{n-i}
-    for j in range(n - 1, -1, -1):
-        phi = polymul(diagonal[j], phi_next)
-        if phi_after is not None:
-            q = polymul(polymul(supports[j], supports[j]), polymul(scales[j], scales[j + 1]))
-            phi = polysub(phi, polymul(q, phi_after))
-        phi_next, phi_after = phi, phi_next
-        trailing.append(phi)
-    trailing = trailing[::-1]  # trailing[j] = phi_j, j = 0 .. n
-    nums, lower = [], scales[0]
-    for j in range(n):
-        if j:
-            lower = polymul(lower, polymul(supports[j - 1], scales[j]))
-        nums.append(polymul(lower, trailing[j + 1]))
-    width = max(p.shape[-1] for p in nums)
-    num = np.stack(np.broadcast_arrays(*[pad_front(p, width) for p in nums]))
-    return num, trailing[0]
+from fourtrack.runtime.track.polynomials import assemble, horner, padded, polymul
 
 
 def degrees(module: ModuleType) -> tuple[tuple[int, ...], int]:
@@ -96,6 +56,10 @@ def degrees(module: ModuleType) -> tuple[tuple[int, ...], int]:
 
 #: Frequencies per chunk of :meth:`MovingStack.residues` (memory-bound array arithmetic).
 RESIDUE_CHUNK = 256
+
+#: Aberth steps allowed from companion roots (:meth:`MovingStack.roots`): a stack of 16
+#: identical layers needs about 45 from roots 1e-2 off, then converges cubically.
+COMPANION_STEPS = 200
 
 
 @dataclass(frozen=True)
@@ -149,7 +113,7 @@ class MovingStack:
 
     def expanded(self) -> tuple[np.ndarray, np.ndarray]:
         """``(num, den)`` of :func:`assemble`: expanded coefficients, for starting values."""
-        return assemble(self.diagonal, self.scales, self.supports)
+        return assemble(self.diagonal, self.scales, self.supports, normalise=True)
 
     @cached_property
     def _stacked(self) -> tuple[np.ndarray, np.ndarray]:
@@ -267,21 +231,24 @@ class MovingStack:
             values = values * roots + num[..., i, None]
         return roots, values / dden
 
-    def roots(self, degree: int) -> np.ndarray:
+    def roots(self, degree: int, strict: bool = True) -> np.ndarray:
         """The ``degree`` roots in ``k`` of ``det K'`` for every batch row (B, degree).
 
         Starting values from companion eigenvalues of the expanded determinant at every
         ``STRIDE``-th row of a long batch; the rows between are filled by halving the spacing,
         each level starting from the interpolated roots of its converged neighbours, and every
         row is polished by Aberth iterations on the continued fraction's values.  A row that
-        does not converge gets its own companion solve and is polished again.
+        does not converge gets its own companion solve and is polished again; if it still
+        does not, ``strict`` raises ``ArithmeticError``, else the row keeps its companion
+        roots (a double root, where the iteration converges slowly, is found so to about
+        ``sqrt(eps)``).
         """
         B = self.diagonal[0].shape[0]
         roots = np.zeros((B, degree), dtype=complex)
         ok = np.zeros(B, dtype=bool)
 
-        def polish(index, guess):
-            r, good = _roots.aberth(lambda i, z: self.log_derivative(index[i], z), guess)
+        def polish(index, guess, steps=30):
+            r, good = _roots.aberth(lambda i, z: self.log_derivative(index[i], z), guess, steps)
             roots[index], ok[index] = r, good
 
         def companion(index):
@@ -292,7 +259,10 @@ class MovingStack:
         known = np.arange(0, B, step)
         if known[-1] != B - 1:
             known = np.append(known, B - 1)
-        polish(known, companion(known))
+        # a deep stack's companion roots can be off by 1e-2 (its coefficients spread over
+        # hundreds of decades): Aberth then needs some 50 steps before converging fast; the
+        # anchors are few, so they get the steps (the chains start close and need few)
+        polish(known, companion(known), COMPANION_STEPS)
         # then every segment between anchors at once, one frequency at a time: each row
         # starts from its predecessor's roots extrapolated linearly (the roots keep their
         # order along a chain, so no pairing of roots between rows is needed)
@@ -313,8 +283,12 @@ class MovingStack:
             polish(rows, guess)
         if not np.all(ok):
             bad = np.nonzero(~ok)[0]
-            polish(bad, companion(bad))
-            if not np.all(ok):
+            guess = companion(bad)
+            polish(bad, guess, COMPANION_STEPS)
+            if not strict:
+                still = ~ok[bad]
+                roots[bad[still]] = guess[still]
+            elif not np.all(ok):
                 raise ArithmeticError(
                     f"the poles of the track's kernel did not converge at {np.sum(~ok)} "
                     f"of {B} frequencies (degree {degree}); the stack is too ill-conditioned")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass
 from functools import cached_property
@@ -14,7 +15,7 @@ from fourtrack.runtime import checks
 from fourtrack.runtime.catalog.models import load_track
 from fourtrack.runtime.catalog.parameters import ParameterSet, resolve_parameters
 from fourtrack.runtime.track import receptance as _rec
-from fourtrack.runtime.track.critical import critical_speeds, local_resonances
+from fourtrack.runtime.track.critical import CRITICAL_GRID_STEP, critical_speeds, local_resonances
 
 
 @dataclass(frozen=True)
@@ -97,11 +98,22 @@ class Track:
                 f"the mass layers' local resonances ({listed}) are crossed by the moving "
                 f"load at k = 2 pi f / v (v = {abs(v):g} m/s): near those wavenumbers the "
                 "response is governed by the layers' damping"), stacklevel=3)
-        vc = self._critical_speeds
-        if vc.size and abs(v) >= vc[0]:
+        if not v:
+            return
+        # only the speeds up to |v|, on the whole scan's 0.5 m/s grid: a passage at train
+        # speeds pays for a few hundred root counts, not the 4001 of the whole scan
+        below = self.__dict__.setdefault("_critical_below", {})
+        if "_critical_speeds" in self.__dict__:
+            below[abs(v)] = self._critical_speeds
+        elif abs(v) not in below:
+            below[abs(v)] = critical_speeds(self.module, self.params, v_max=abs(v), n_grid=max(
+                8, math.ceil(abs(v) / CRITICAL_GRID_STEP)))
+        vc = below[abs(v)][below[abs(v)] <= abs(v)]
+        if vc.size:
             warnings.warn(CriticalSpeedWarning(
                 f"speed v = {abs(v):g} m/s is at or above the lowest critical speed "
-                f"{vc[0]:.6g} m/s of the undamped track (all: {np.round(vc, 3).tolist()} m/s): "
+                f"{vc[0]:.6g} m/s of the undamped track (those up to v: "
+                f"{np.round(vc, 3).tolist()} m/s): "
                 "the moving dead load is resonant; the damped response is computed, but it is "
                 "governed by the track's damping"), stacklevel=3)
 
