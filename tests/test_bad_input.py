@@ -361,3 +361,15 @@ def test_a_root_finder_failure_is_an_input_error_naming_the_track(monkeypatch, c
     assert code == 2 and "internal error" not in err, err
     for fragment in fragments:
         assert fragment in err, (fragment, err)
+
+
+def test_the_critical_speed_scan_is_planned_in_time(monkeypatch, capsys):
+    """The undamped track's scan is estimated before it starts and refused over the limit,
+    naming the layers, the degree and the speeds, with what to change."""
+    monkeypatch.setenv("FOURTRACK_MAX_MINUTES", "1e-6")
+    code, err = run_cli(["critical-speed", "slab_track", "--parameters", "slab_track_paper"],
+                        capsys)
+    assert code == 2, err
+    for fragment in ("critical-speed scan", "layers: 2", "degree in k: 8", "4001 up to 2000 m/s",
+                     "FOURTRACK_MAX_MINUTES", "--speed-range"):
+        assert fragment in err, (fragment, err)

@@ -52,7 +52,8 @@ def critical_speed(args: argparse.Namespace) -> int:
     print(f"critical speeds (peaks of the amplification, {s.speed_range[0]:g} to "
           f"{s.speed_range[1]:.4g} m/s): {speeds} m/s")
     if soil is None:
-        print("undamped track: real free waves appear at "
+        top = "" if speed_range is None else f" (scanned to {speed_range[1]:g} m/s)"
+        print(f"undamped track{top}: real free waves appear at "
               + (", ".join(f"{v:.4g}" for v in s.undamped_critical_speeds) or "no speed")
               + " m/s")
     else:

@@ -64,7 +64,10 @@ def study(track, soil: SoilProfile | None = None, contact_width: float | None = 
                 f"track {track.module.NAME!r} rests on a run-time foundation (its last support "
                 f"{track.module.SUPPORTS[-1]!r} is an impedance): give the soil under it "
                 "(--soil SOIL --contact-width W)")
-        undamped = track.critical_speeds()
+        # a given range bounds the undamped scan too (its time grows with its top speed)
+        undamped = track.critical_speeds() if speed_range is None else critical.critical_speeds(
+            track.module, track.params, v_max=speed_range[1],
+            n_grid=max(8, int(np.ceil(speed_range[1] / critical.CRITICAL_GRID_STEP))))
         v_lo, v_hi = speed_range or (1.0, min(1.5 * float(undamped.max()), MAX_SPEED)
                                      if undamped.size else MAX_SPEED)
         peaks, v, a = critical.amplification_peaks(

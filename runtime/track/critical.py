@@ -20,6 +20,7 @@ from types import ModuleType
 
 import numpy as np
 
+from fourtrack.runtime import resources
 from fourtrack.runtime.track import stack
 
 
@@ -55,6 +56,15 @@ def local_resonances(module: ModuleType, params: Mapping[str, float]) -> dict[st
     return out
 
 
+def critical_speeds_seconds(degree: int, n_grid: int = 4001) -> float:
+    """Rough time (s) of :func:`critical_speeds` on the reference 2-core machine for a
+    kernel of ``degree`` in ``k`` (4 a Timoshenko layer) scanned at ``n_grid`` speeds:
+    ``0.25 + 9 (degree / 64)^4`` s for 4001 speeds.  Measured: 0.34, 0.83, 2.9-9.1 and 153 s
+    for degrees 16, 32, 64 and 128 (declared stacks of Timoshenko layers; the conditioning
+    of the stack, not only its depth, sets how often the roots need a companion solve)."""
+    return (0.25 + 9.0 * (degree / 64.0) ** 4) * n_grid / 4001
+
+
 #: The scan's speed step (m/s): the default 4001 speeds up to 2000 m/s.
 CRITICAL_GRID_STEP = 2000.0 / 4001
 
@@ -69,6 +79,13 @@ def critical_speeds(module: ModuleType, params: Mapping[str, float], v_max: floa
     none.
     """
     p = _undamped(module, params)
+    degree = stack.degrees(module)[1]
+    resources.check_time(
+        "the undamped track's critical-speed scan", critical_speeds_seconds(degree, n_grid),
+        {"layers": str(len(module.LAYERS)), "degree in k": str(degree),
+         "speeds": f"{n_grid} up to {v_max:g} m/s"},
+        "Give fewer layers (merge similar ones), or scan fewer speeds (critical-speed "
+        "--speed-range).")
     v = np.linspace(v_max / n_grid, v_max, n_grid)
     count = _n_real_roots(module, p, v)
     jumps = np.nonzero(np.diff(count) > 0)[0]
