@@ -365,7 +365,8 @@ print(json.dumps({"estimate": estimate, "peak": peak}))
 
 def test_memory_estimate_of_a_passage_on_the_ground():
     """The memory plan's estimate against the measured peak resident memory of the passage
-    in a fresh process: within a factor of two."""
+    in a fresh process: not below it by more than 10 %, not above twice it (measured: 287 MB
+    against 221-250 MB on one thread, 354 MB against 320-336 MB on two)."""
     import os
     import subprocess
     import sys
@@ -376,7 +377,7 @@ def test_memory_estimate_of_a_passage_on_the_ground():
     out = subprocess.run([sys.executable, "-c", MEASURE], capture_output=True, text=True,
                          check=True, timeout=300, env=env)
     got = json.loads(out.stdout)
-    assert 0.5 < got["estimate"] / got["peak"] < 2.0, got
+    assert 0.9 < got["estimate"] / got["peak"] < 2.0, got
 
 
 def test_sweep_metrics_that_need_poles_are_refused_on_a_soil(tmp_path):

@@ -129,16 +129,31 @@ def moving_receptance(tg: TrackOnGround, v: float, Omega, xi, table: StiffnessTa
         f = kernel(np.broadcast_to(ends, (Omega.size, 3)), Omega[:, None] - sign * v * ends)
         out += _tails(f, ends, xi, "+" if sign > 0 else "-") / (2 * np.pi)
     # the first panels: the same for every frequency, plus the edge at Omega / v (k > 0)
-    xi_max = float(np.max(np.abs(xi)))
-    edges = base_panels(PANEL_PHASE / xi_max if xi_max > 0 else None)
-    n_p = edges.size - 1
+    edges = _first_panels(xi)
     # frequencies in groups: the panels' sums are held for a group at a time
-    group = max(1, int(GROUP_BYTES // (2 * n_p * n_layers * xi.size * 16 * 6)))
+    group = max(1, int(GROUP_BYTES // _frequency_bytes(edges, n_layers, xi.size)))
     for s in range(0, Omega.size, group):
         out[s:s + group] += _adaptive(kernel, Omega[s:s + group], v, xi, edges,
                                       out[s:s + group])
     out[negative] = np.conj(out[negative])
     return out
+
+
+def _first_panels(xi: np.ndarray) -> np.ndarray:
+    xi_max = float(np.max(np.abs(xi)))
+    return base_panels(PANEL_PHASE / xi_max if xi_max > 0 else None)
+
+
+def _frequency_bytes(edges: np.ndarray, n_layers: int, n_xi: int) -> float:
+    """Bytes of one frequency's first panels in :func:`_adaptive` (both sides, six arrays)."""
+    return 2.0 * (edges.size - 1) * n_layers * n_xi * 16 * 6
+
+
+def panel_bytes(n_frequencies: int, n_layers: int, xi: np.ndarray) -> float:
+    """Peak bytes of :func:`moving_receptance`'s panels at ``n_frequencies`` frequencies and
+    separations ``xi`` (m): one group of frequencies, at most :data:`GROUP_BYTES`."""
+    per = _frequency_bytes(_first_panels(np.asarray(xi, dtype=float)), n_layers, len(xi))
+    return min(float(GROUP_BYTES), max(1, min(n_frequencies, int(GROUP_BYTES // per))) * per)
 
 
 def _adaptive(kernel, Omega, v, xi, edges, tails) -> np.ndarray:

@@ -22,8 +22,8 @@ from fourtrack.runtime import checks, resources
 from fourtrack.runtime.excitation.irregularity import CosineDip, Harmonic, SampledProfile
 from fourtrack.runtime.ground import dynamic as ground_dynamic
 from fourtrack.runtime.ground.moving_green import (
-    GROUP_BYTES,
     moving_receptance,
+    panel_bytes,
     receptance_nodes,
     receptance_spline,
     stiffness_table,
@@ -69,15 +69,21 @@ def passage_grid(train: Train, v: float, irregularity, tol: float = DEFAULT_TOL,
         raise
 
 
+#: Peak bytes each thread beyond the first adds to a passage on the ground (measured).
+THREAD_BYTES = 64 * 2 ** 20
+
+
 def passage_memory(tg: TrackOnGround, train: Train, grid: Grid, n_points: int = 0,
                    n_snapshot_values: int = 0) -> float:
     """Estimated peak bytes of :func:`simulate` on ``grid``: the ground's stiffness table,
     the Green's functions on their nodes (twice :func:`receptance_nodes`, as refined) and on
-    a block of the contact solve, the quadrature's panels (:data:`GROUP_BYTES`), the spectra
+    a block of the contact solve, the quadrature's panels (one group, :func:`panel_bytes`),
+    the spectra
     and histories of a passage (:func:`~fourtrack.runtime.resources.passage_bytes`)."""
     n_freq = grid.n // 2 + 1
     m, n_layers = train.n_wheels, len(tg.track.layers)
-    n_xi = separations(train.wheel_positions)[0].size
+    xi = separations(train.wheel_positions)[0]
+    n_xi = xi.size
     n_dofs = sum(len(veh.module.DOFS) for veh in train.vehicles)
     d = 2 * np.pi / grid.duration
     n_nodes = min(n_freq, 2 * receptance_nodes(d * np.arange(n_freq)).size)
@@ -88,7 +94,11 @@ def passage_memory(tg: TrackOnGround, train: Train, grid: Grid, n_points: int = 
               if n_points or n_snapshot_values else 0.0)
     if n_snapshot_values:       # the phases along x (bounded) and the layers' values
         points += ground_dynamic.PHASE_BYTES + 16.0 * n_layers * n_snapshot_values * 4
-    return (resources.BASELINE + table + greens + solve + GROUP_BYTES + points
+    # each further thread: ~70 MB more at the peak (measured, bogie over the dip: 250 MB on
+    # one thread, 320 MB on two; the BLAS threads' buffers and the table's parallel parts)
+    threads = THREAD_BYTES * (resources.threads() - 1)
+    return (resources.BASELINE + table + greens + solve + panel_bytes(n_nodes, n_layers, xi)
+            + threads + points
             + resources.passage_bytes(grid.n, grid.n_time, m, n_layers, 0, n_dofs,
                                       len(train.vehicles), n_points))
 
