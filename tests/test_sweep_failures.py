@@ -145,14 +145,16 @@ def test_a_sweep_over_the_time_limit_stops_after_its_first_chunk_and_resumes(
     """The sweep's time is measured on its first chunk and refused over
     FOURTRACK_MAX_MINUTES (here 1e-6 minute: any chunk takes longer); the chunk is kept,
     and --resume under the default limit completes the same sweep.  Each point's own
-    passage plan is set to zero seconds, so that the limit stops the sweep, not its points
-    (they would be recorded as failed)."""
+    passage plan (and its critical-speed check's) is set to zero seconds, so that the limit
+    stops the sweep, not its points (they would be recorded as failed)."""
     from fourtrack.runtime import resources
     from fourtrack.runtime.resources import ResourceError
+    from fourtrack.runtime.track import critical
 
     path, _, ds = fresh_store
     store = tmp_path / "store"
     monkeypatch.setattr(resources, "passage_seconds", lambda *args: 0.0)
+    monkeypatch.setattr(critical, "critical_speeds_seconds", lambda *args: 0.0)
     monkeypatch.setenv("FOURTRACK_MAX_MINUTES", "1e-6")
     with pytest.raises(ResourceError, match=r"the rest of the sweep would take about .*"
                                             r"chunks left: 2"):
