@@ -337,5 +337,5 @@ def test_a_linear_passage_plans_its_time_before_any_solve():
                          cwd=ROOT, timeout=300, env=env)
     assert out.returncode == 2, out.stderr
     for w in ("the passage at v = 40 m/s would take about", "FFT grid: 9.216e+04 samples",
-              "loosen the tolerance"):
+              "track: 2 layers", "loosen the tolerance"):
         assert w in out.stderr, (w, out.stderr)

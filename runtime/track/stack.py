@@ -62,6 +62,22 @@ RESIDUE_CHUNK = 256
 COMPANION_STEPS = 200
 
 
+def pole_seconds(n_frequencies: int, degree: int) -> float:
+    """Rough time (s) of :meth:`MovingStack.poles` at ``n_frequencies`` frequencies for a
+    kernel of ``degree`` in ``k`` (4 a Timoshenko layer) on the reference 2-core machine:
+    ``1e-7 d^2 + 5e-13 d^5`` s a frequency (measured, 4096 frequencies of declared stacks
+    of Timoshenko layers: 32, 95, 360-730 us and 17 ms for degrees 16, 32, 64 and 128; deep
+    stacks of nearly identical layers need companion solves at many frequencies)."""
+    return n_frequencies * (1e-7 * degree ** 2 + 5e-13 * degree ** 5)
+
+
+def deep_stack_seconds(module: ModuleType, n_fft: int) -> float:
+    """What a passage's FFT grid of ``n_fft`` samples spends on the poles of ``module``'s
+    stack beyond a two-layer track's (s; those are in the measured rate per sample)."""
+    degree, n_freq = degrees(module)[1], n_fft // 2 + 1
+    return max(0.0, pole_seconds(n_freq, degree) - pole_seconds(n_freq, 8))
+
+
 @dataclass(frozen=True)
 class MovingStack:
     """The stack's entries in the moving frame for a batch of ``(Omega, v)``, as polynomials in k.
