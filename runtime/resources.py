@@ -229,12 +229,13 @@ def check(what: str, need: float, drivers: Mapping[str, str], advice: str) -> No
             "limits; FOURTRACK_MEMORY_GB replaces half the machine's memory.)")
 
 
-def passage_seconds(n_fft: int, m: int) -> float:
+def passage_seconds(n_fft: int, m: int, n_points: int = 0) -> float:
     """Rough time (s) of a linear passage on the reference 2-core machine: about 30 us a
     sample of its FFT grid, a little more with many wheels (measured without fixed points:
     the paper's bogie 15-23 us a sample, 92160 and 400000 samples; the ICE 3's 32 wheels
-    26 us)."""
-    return 3e-5 * n_fft * (1 + 0.01 * m)
+    26-39 us), and 0.32 us a sample and wheel for each fixed point (the ICE 3: 0.55 s for
+    one point, 3.0 s for four on 73728 samples)."""
+    return 3e-5 * n_fft * (1 + 0.01 * m) + 3.2e-7 * n_fft * m * n_points
 
 
 def passage_bytes(n_fft: int, n_out: int, m: int, n_layers: int, n_poles: int,

@@ -134,8 +134,8 @@ def check_passage(track: Track, train: Train, grid: Grid, tol: float, n_points: 
          "wheels": str(train.n_wheels)},
         "Shorten the output window (time_range, fewer or nearer fixed points), loosen the "
         "tolerance, or run fewer vehicles.")
-    seconds = resources.passage_seconds(grid.n, train.n_wheels) + stack.deep_stack_seconds(
-        track.module, grid.n)
+    seconds = resources.passage_seconds(grid.n, train.n_wheels, n_points) + \
+        stack.deep_stack_seconds(track.module, grid.n)
     resources.check_time(what, seconds, {"FFT grid": f"{grid.n:.4g} samples", "wheels": str(
         train.n_wheels), "track": f"{len(track.layers)} layers"}, "Shorten the output window, "
                          "loosen the tolerance, or give a track with fewer layers.")
