@@ -55,13 +55,15 @@ def solve_forces(c: np.ndarray, S: np.ndarray, P0: np.ndarray, C_H: np.ndarray,
     Newton's steps take the Jacobian's diagonal only while that converges (within one step
     the wheels barely feel each other: waves between them take tens of steps), the whole
     Jacobian after a few iterations."""
+    # called at every time step of every wheel: array methods, not numpy's function
+    # wrappers (a third of this function's time on 32 wheels)
     scale = rtol * P0.max()
-    diag = np.diagonal(S)
+    diag = S.diagonal()
+    base = d0 + c
     for it in range(max_iter):
-        delta = d0 + c - S @ N
-        root = np.sqrt(np.maximum(delta, 0.0))
-        g = N + P0 - C_H * root**3
-        if np.max(np.abs(g)) <= scale:
+        root = np.sqrt((base - S @ N).clip(0.0))
+        g = N + P0 - C_H * (root * root * root)
+        if np.abs(g).max() <= scale:
             return N
         slope = 1.5 * C_H * root
         if it < 8:

@@ -348,7 +348,8 @@ def _step(imp, vehicle, r, t, N_sp, delta_sp, P0, C_H, k_H, law):
                 y = toeplitz[:, (B - 1 - j) * m:] @ flat[b0 * m:s * m]
                 conv = conv + (y[:nh * m] + 1j * y[nh * m:]).reshape(nh, m)
             u_star = (mod[s] @ conv).real
-            S = S_v + (mod[s] @ H0).real.reshape(m, m)
+            S_rail = (mod[s] @ H0).real.reshape(m, m)
+            S = S_v + S_rail
             c = w_star - u_star - r[s]
             if law == "hertz":
                 N = solve_forces(c, S, P0 + N_sp[s], C_H, delta_sp[s], N)
@@ -356,7 +357,7 @@ def _step(imp, vehicle, r, t, N_sp, delta_sp, P0, C_H, k_H, law):
                 N = np.linalg.solve(eye + k_H[:, None] * S, k_H * c)
             vehicle.advance(N)
             dN[s] = N
-            du[s] = u_star + (S - S_v) @ N
+            du[s] = u_star + S_rail @ N
             comp[s] = delta_sp[s] + c - S @ N
             dx[s] = vehicle.x
         X = np.fft.fft(dN[b0:b1], n=F, axis=0)                      # (F, m)
