@@ -66,8 +66,7 @@ def study(track, soil: SoilProfile | None = None, contact_width: float | None = 
                 "(--soil SOIL --contact-width W)")
         # a given range bounds the undamped scan too (its time grows with its top speed)
         undamped = track.critical_speeds() if speed_range is None else critical.critical_speeds(
-            track.module, track.params, v_max=speed_range[1],
-            n_grid=max(8, int(np.ceil(speed_range[1] / critical.CRITICAL_GRID_STEP))))
+            track.module, track.params, v_max=speed_range[1])
         v_lo, v_hi = speed_range or (1.0, min(1.5 * float(undamped.max()), MAX_SPEED)
                                      if undamped.size else MAX_SPEED)
         peaks, v, a = critical.amplification_peaks(

@@ -70,15 +70,17 @@ CRITICAL_GRID_STEP = 2000.0 / 4001
 
 
 def critical_speeds(module: ModuleType, params: Mapping[str, float], v_max: float = 2000.0,
-                    n_grid: int = 4001) -> np.ndarray:
+                    n_grid: int | None = None) -> np.ndarray:
     """Speeds (m/s) at which the undamped track's moving-load problem becomes resonant.
 
-    Scans ``0 < v <= v_max`` and refines every speed at which the number of real roots of
+    Scans ``0 < v <= v_max`` (``n_grid`` speeds; default :data:`CRITICAL_GRID_STEP` apart,
+    4001 up to 2000 m/s) and refines every speed at which the number of real roots of
     ``D1(k, -v k)`` increases by bisection to 1e-9 relative.  Real roots present already at the
     lowest speed (the mass layers' local resonances) are not counted.  Ascending; empty if
     none.
     """
     p = _undamped(module, params)
+    n_grid = max(8, round(v_max / CRITICAL_GRID_STEP)) if n_grid is None else n_grid
     degree = stack.degrees(module)[1]
     resources.check_time(
         "the undamped track's critical-speed scan", critical_speeds_seconds(degree, n_grid),

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import warnings
 from dataclasses import dataclass
 from functools import cached_property
@@ -15,7 +14,7 @@ from fourtrack.runtime import checks
 from fourtrack.runtime.catalog.models import load_track
 from fourtrack.runtime.catalog.parameters import ParameterSet, resolve_parameters
 from fourtrack.runtime.track import receptance as _rec
-from fourtrack.runtime.track.critical import CRITICAL_GRID_STEP, critical_speeds, local_resonances
+from fourtrack.runtime.track.critical import critical_speeds, local_resonances
 
 
 @dataclass(frozen=True)
@@ -106,8 +105,7 @@ class Track:
         if "_critical_speeds" in self.__dict__:
             below[abs(v)] = self._critical_speeds
         elif abs(v) not in below:
-            below[abs(v)] = critical_speeds(self.module, self.params, v_max=abs(v), n_grid=max(
-                8, math.ceil(abs(v) / CRITICAL_GRID_STEP)))
+            below[abs(v)] = critical_speeds(self.module, self.params, v_max=abs(v))
         vc = below[abs(v)][below[abs(v)] <= abs(v)]
         if vc.size:
             warnings.warn(CriticalSpeedWarning(
