@@ -373,3 +373,14 @@ def test_the_critical_speed_scan_is_planned_in_time(monkeypatch, capsys):
     for fragment in ("critical-speed scan", "layers: 2", "degree in k: 8", "4001 up to 2000 m/s",
                      "FOURTRACK_MAX_MINUTES", "--speed-range"):
         assert fragment in err, (fragment, err)
+
+
+def test_critical_speed_prints_no_raw_numpy_warning(capsys):
+    """The dispersion view's bisection meets the undamped continued fraction's poles (a
+    division by zero there, which its root test rejects): no numpy warning reaches the user."""
+    from fourtrack.cli import app
+
+    app._WARNED.clear()
+    code, err = run_cli(["critical-speed", "slab_track_hbl", "--parameters",
+                         "slab_track_hbl_german"], capsys)
+    assert code == 0 and "warning" not in err, err

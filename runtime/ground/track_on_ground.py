@@ -356,7 +356,10 @@ def track_dispersion(track: Track, omega) -> np.ndarray:
     def d1(k, w):
         k, w = np.broadcast_arrays(k, w)
         args = (np.zeros(k.shape),) if free else ()
-        return np.real(stack.D1(module, k, w, params, *args))
+        # the undamped continued fraction divides by zero at its poles, which the bisection
+        # meets and the root test rejects: no warning for the user there
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.real(stack.D1(module, k, w, params, *args))
 
     k = np.broadcast_to(np.geomspace(1e-3, 50.0, 600), (omega.size, 600))
     return omega / _roots.largest_real_root(d1, k, omega)
