@@ -294,3 +294,31 @@ def test_normalised_assembly_of_a_stack_too_deep_for_plain_coefficients(rng):
                           for b in (False, True))
     np.testing.assert_allclose([val(nn[j]) / val(nd) for j in range(4)],
                                [val(pn[j]) / val(pd) for j in range(4)], rtol=1e-12)
+
+
+def test_sixteen_nearly_identical_layers_against_mpmath(tmp_path):
+    """A rail and a slab on 14 identical soil-like layers: their roots come in tight clusters,
+    whose companion estimates are 1e-2 off and need ~45 Aberth steps (the root finder gave up
+    at 30 and raised); the receptance at two frequencies against 30-digit quadrature of the
+    hand continued fraction, 1e-10 (3e-16 seen)."""
+    n = 16
+    decl = tmp_path / f"q{n}.toml"
+    decl.write_text(f'name = "q{n}"\nlayers = [' + ", ".join(
+        f'{{ name = "l{i}", kind = "timoshenko" }}' for i in range(n)) + "]\nsupports = ["
+        + ", ".join(f'{{ name = "s{i}" }}' for i in range(n)) + "]\n")
+    assert main(["generate", str(decl), "--out", str(tmp_path)]) == 0
+    mod = load_track(tmp_path / f"q{n}.py", trusted=True)
+    rail = dict(EI=6.405e6, GA=2.62e8, rhoA=59.982, rhoI=0.2379)
+    slab = dict(EI=2.799e8, GA=7.29e9, rhoA=1680.0, rhoI=22.392)
+    soil = dict(EI=5.0e7, GA=1.0e9, rhoA=1500.0, rhoI=4.0)
+    p = {}
+    for i in range(n):
+        p.update({f"{q}_l{i}": x for q, x in (rail if i == 0 else slab if i == 1 else soil).items()})
+        p[f"k_s{i}"], p[f"c_s{i}"] = (3.3e7, 5.0e3) if i == 0 else (3.0e8, 6.0e4)
+    Om = 2 * np.pi * np.array([800.0, 1500.0])
+    poles = pole_expansion(mod, p, Om, 80.0)
+    alpha = poles.greens(np.zeros(1))[:, 0]
+    for i in range(Om.size):
+        hints = [float(r.real) for r in poles.roots[i] if abs(r) < 1e4]
+        ref = mp_receptance(p, n, float(Om[i]), 80.0, hints)
+        assert abs(alpha[i] - ref) <= 1e-10 * abs(ref), (i, alpha[i], ref)

@@ -43,11 +43,10 @@ def run(args: argparse.Namespace) -> int:
                   and sc.spectrum is None and not sc.output.receptance_hz)
     with progress(len(sc.speeds), "speeds", "speed") as bar:
         if table_only:
-            from fourtrack.study.passage_arrays import in_window, passage_arrays
+            from fourtrack.study.passage_arrays import passage_arrays
 
-            data, coords = passage_arrays(sc, study.simulations(sc, bar.step, plan))
-            values = {n: a for n, (_, a, _) in
-                      in_window(data, coords["time"][1], plan.window).items()}
+            data, _ = passage_arrays(sc, study.simulations(sc, bar.step, plan), plan.window)
+            values = {n: a for n, (_, a, _) in data.items()}
         else:
             from fourtrack.study import results
 

@@ -17,7 +17,7 @@ from fourtrack.runtime.passage.simulation import (
 from fourtrack.runtime.passage.stationary import stationary_response
 from fourtrack.runtime.track.track import Track
 from fourtrack.runtime.vehicle.train import Train
-from fourtrack.study.passage_arrays import dof_names, in_window, passage_arrays
+from fourtrack.study.passage_arrays import dof_names, passage_arrays
 from fourtrack.study.scenario import Scenario
 
 CONVENTIONS = ("SI units; half track (one rail); displacements positive downward; contact "
@@ -38,10 +38,7 @@ def passage_dataset(scenario: Scenario, sims: Sequence[Simulation],
                     window: tuple[float, float] | None = None) -> xr.Dataset:
     """The Dataset of :func:`run` from one :class:`Simulation` per speed (same time axis),
     cut to the output ``window`` (s) if given."""
-    data, coords = passage_arrays(scenario, sims)
-    if window is not None:
-        time = coords["time"][1]
-        data, coords = in_window(data, time, window), in_window(coords, time, window)
+    data, coords = passage_arrays(scenario, sims, window)
     track, train = scenario.track, scenario.train
     ds = xr.Dataset({n: _variable(*v) for n, v in data.items()},
                     coords={n: _variable(*v) for n, v in coords.items()})

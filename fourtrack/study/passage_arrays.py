@@ -33,9 +33,11 @@ def _entry(dims: str | tuple[str, ...], values, attrs: dict) -> tuple:
     return ((dims,) if isinstance(dims, str) else tuple(dims)), np.asarray(values), attrs
 
 
-def passage_arrays(scenario: Scenario, sims: Sequence[Simulation]) -> tuple[Arrays, Arrays]:
+def passage_arrays(scenario: Scenario, sims: Sequence[Simulation],
+                   window: tuple[float, float] | None = None) -> tuple[Arrays, Arrays]:
     """The data variables and the coordinates of one :class:`Simulation` per speed (all on
-    one time axis), in SI units with the project's conventions."""
+    one time axis), in SI units with the project's conventions; every time axis cut to the
+    output ``window`` (s) if given."""
     s0 = sims[0]
     m = len(s0.positions)
     names, units = dof_names(scenario)
@@ -102,6 +104,9 @@ def passage_arrays(scenario: Scenario, sims: Sequence[Simulation]) -> tuple[Arra
         "dof": _entry("dof", names, {}),
         "dof_unit": _entry("dof", units, {}),
     }
+    if window is not None:
+        time = coords[T][1]
+        data, coords = in_window(data, time, window), in_window(coords, time, window)
     return data, coords
 
 

@@ -151,9 +151,10 @@ def _frequency_bytes(edges: np.ndarray, n_layers: int, n_xi: int) -> float:
 
 def panel_bytes(n_frequencies: int, n_layers: int, xi: np.ndarray) -> float:
     """Peak bytes of :func:`moving_receptance`'s panels at ``n_frequencies`` frequencies and
-    separations ``xi`` (m): one group of frequencies, at most :data:`GROUP_BYTES`."""
+    separations ``xi`` (m): one group of frequencies (within :data:`GROUP_BYTES` unless one
+    frequency alone needs more)."""
     per = _frequency_bytes(_first_panels(np.asarray(xi, dtype=float)), n_layers, len(xi))
-    return min(float(GROUP_BYTES), max(1, min(n_frequencies, int(GROUP_BYTES // per))) * per)
+    return max(1, min(n_frequencies, int(GROUP_BYTES // per))) * per
 
 
 def _adaptive(kernel, Omega, v, xi, edges, tails) -> np.ndarray:
