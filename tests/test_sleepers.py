@@ -226,7 +226,9 @@ def test_moving_load_tends_to_the_receptance_at_rest():
 
 def test_moving_harmonics_meet_the_stated_tolerance():
     f = np.linspace(0.0, 5000.0, 96)
-    ref = TRACK.moving_receptance(2 * np.pi * f, 30.0, 0.0, epsrel=1e-10).values
+    # the residues (the default) against the second method, the quadrature, at 1e-10
+    ref = TRACK.moving_receptance(2 * np.pi * f, 30.0, 0.0, epsrel=1e-10,
+                                  method="quadrature").values
     out = TRACK.moving_receptance(2 * np.pi * f, 30.0, 0.0)       # default 1e-6
     assert out.converged.all()
     scale = np.abs(ref).max(axis=1)
@@ -378,11 +380,14 @@ def test_undamped_floquet_wave_at_the_pinned_pinned_frequency(tmp_path):
         TRACK.undamped().receptance(2 * np.pi * 100.0)
 
 
-def test_the_quadrature_is_refused_over_the_memory_budget(monkeypatch):
+def test_the_moving_harmonics_are_refused_over_the_memory_budget(monkeypatch):
     from fourtrack.runtime.resources import ResourceError
 
     monkeypatch.setenv("FOURTRACK_MEMORY_GB", "0.01")
     with pytest.raises(ResourceError, match="wavenumber quadrature needs about .* GiB"):
+        TRACK.moving_receptance(2 * np.pi * np.linspace(10.0, 100.0, 5), 30.0,
+                                method="quadrature")
+    with pytest.raises(ResourceError, match="moving Floquet poles needs about .* GiB"):
         TRACK.moving_receptance(2 * np.pi * np.linspace(10.0, 100.0, 5), 30.0)
 
 

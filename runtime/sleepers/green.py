@@ -96,8 +96,9 @@ class RailWaves:
     N: np.ndarray | None = None
     D: np.ndarray | None = None
 
-    @property
+    @functools.cached_property
     def q(self) -> np.ndarray:
+        """``exp(-beta d)``, computed once."""
         return np.exp(-self.beta * self.d)
 
     def at(self, x: float | np.ndarray) -> np.ndarray:

@@ -58,6 +58,9 @@ class MovingResponse:
     error: np.ndarray
     panels: np.ndarray
     converged: np.ndarray
+    #: residues summed per frequency, where the harmonics are sums of residues
+    #: (:mod:`fourtrack.runtime.sleepers.residues`); 0 where the quadrature computed them
+    poles: np.ndarray | None = None
 
 
 def _chunk_pairs(columns: int) -> int:

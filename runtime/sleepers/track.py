@@ -13,6 +13,7 @@ from fourtrack.runtime.catalog.models import ModelError, load_track
 from fourtrack.runtime.catalog.parameters import ParameterSet, resolve_parameters
 from fourtrack.runtime.sleepers.green import rail_waves
 from fourtrack.runtime.sleepers.moving import EPSREL, MovingResponse, moving_response
+from fourtrack.runtime.sleepers.residues import moving_harmonics
 from fourtrack.runtime.sleepers.rest import (
     propagation_constants,
     receptance_at_rest,
@@ -126,11 +127,22 @@ class SleeperTrack:
         return propagation_constants(rail_waves(self.module, self.params, Omega))
 
     def moving_receptance(self, Omega, v: float, position: float = 0.0,
-                          sidebands=SIDEBANDS, epsrel: float = EPSREL) -> MovingResponse:
+                          sidebands=SIDEBANDS, epsrel: float = EPSREL,
+                          method: str = "residues") -> MovingResponse:
         """The Floquet harmonics ``W_n / F`` (m/N) of the rail under a harmonic load at
         ``Omega`` passing ``position`` at ``t = 0`` at the speed ``v``: columns in the order
-        of ``sidebands``.  At ``v = 0``: ``W_0`` is the receptance at rest, the rest 0."""
+        of ``sidebands``.  At ``v = 0``: ``W_0`` is the receptance at rest, the rest 0.
+
+        ``method``: ``"residues"`` (the default: sums of residues at the moving Floquet
+        poles, counted by the argument principle; a frequency where they are not all found
+        is handed to the quadrature, :mod:`fourtrack.runtime.sleepers.residues`) or
+        ``"quadrature"`` (the adaptive wavenumber quadrature alone, the second method,
+        :mod:`fourtrack.runtime.sleepers.moving`).  Either way ``error`` is below ``epsrel``
+        of the largest harmonic where ``converged``."""
         where = "SleeperTrack.moving_receptance"
+        if method not in ("residues", "quadrature"):
+            raise checks.InputValueError(f"{where}: method = {method!r}; allowed: 'residues', "
+                                         "'quadrature'")
         self._check_damped(where)
         v = checks.real(where, "v", v, "m/s")
         x0 = self._position(where, position)
@@ -143,8 +155,11 @@ class SleeperTrack:
                                   np.ones(Om.size, bool))
         self._check_speed(where, v)
         Omega = self._frequencies(where, Omega, positive=False)
-        return moving_response(self.module, self.params, Omega, v, (x0,), tuple(sidebands),
-                               epsrel=epsrel)
+        if method == "quadrature":
+            return moving_response(self.module, self.params, Omega, v, (x0,),
+                                   tuple(sidebands), epsrel=epsrel)
+        return moving_harmonics(self.module, self.params, Omega, v, x0, tuple(sidebands),
+                                epsrel=epsrel)
 
     def moving_load(self, v: float, positions, xis=(), epsrel: float = EPSREL
                     ) -> MovingResponse:
