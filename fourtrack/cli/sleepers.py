@@ -48,10 +48,14 @@ def receptance(args: argparse.Namespace, track, speeds, f) -> int:
     print(f"{'f (Hz)':>10}" + "".join(f"  {'|W0| (m/N) v=' + f'{v:g}':>19}" for v in speeds))
     for q, fq in enumerate(f):
         print(f"{fq:10.4g}" + "".join(f"  {abs(rec[s, q]):19.6e}" for s in range(len(speeds))))
-    err = ds.quadrature_error.values
-    if np.any(err > 0):
-        print(f"largest estimated quadrature error {float(err.max()):.2e} m/N; "
-              f"{sleepers.HARMONICS_NOTE}")
+    err, poles = ds.quadrature_error.values, ds.residue_poles.values
+    moving = np.asarray(speeds)[:, None] != 0
+    if np.any(moving):
+        by_residues = poles[np.broadcast_to(moving, poles.shape)]
+        print(f"largest estimated error {float(err.max()):.2e} m/N; harmonics of "
+              f"{np.count_nonzero(by_residues)} of {by_residues.size} (speed, frequency) "
+              f"pairs by residues ({int(by_residues.max(initial=0))} poles at most), the rest "
+              f"by the quadrature; {sleepers.HARMONICS_NOTE}")
     return 0
 
 

@@ -16,7 +16,11 @@ Step = Callable[[str], None]
 
 #: What every result on a sleeper track says about its accuracy.
 HARMONICS_NOTE = ("the lattice sums over the supports are in closed form: no Floquet harmonic "
-                  "is truncated; the error is the wavenumber quadrature's estimate")
+                  "is truncated; a moving load's harmonics are sums of residues at the moving "
+                  "Floquet poles of the Brillouin zones summed (residue_poles a frequency, "
+                  "counted complete by the argument principle; the error bounds the zones "
+                  "left out), or where residue_poles is 0 the wavenumber quadrature (the "
+                  "error its estimate)")
 
 
 def receptance_dataset(track: SleeperTrack, speeds: Sequence[float],
@@ -24,13 +28,15 @@ def receptance_dataset(track: SleeperTrack, speeds: Sequence[float],
                        step: Step | None = None) -> xr.Dataset:
     """``receptance_real/imag`` ``(speed, frequency)``: ``W_0 / F``; the harmonics
     ``sideband_receptance_real/imag`` ``(speed, frequency, harmonic)`` for ``n = -2 .. 2``;
-    ``quadrature_error`` ``(speed, frequency)`` (m/N)."""
+    ``quadrature_error`` ``(speed, frequency)`` (m/N, the estimated error) and
+    ``residue_poles`` (the residues summed; 0 where the quadrature computed them)."""
     f = np.asarray(frequencies_hz, dtype=float)
-    rows, errors = [], []
+    rows, errors, poles = [], [], []
     for v in speeds:
         out = track.moving_receptance(2 * np.pi * f, float(v), position, SIDEBANDS)
         rows.append(out.values)
         errors.append(out.error)
+        poles.append(np.zeros(f.size, dtype=int) if out.poles is None else out.poles)
         if step:
             step(f"v = {v:g} m/s")
     side = np.array(rows).reshape(len(speeds), f.size, len(SIDEBANDS))
@@ -44,7 +50,11 @@ def receptance_dataset(track: SleeperTrack, speeds: Sequence[float],
          "sideband_receptance_real": (sdims, side.real, {"units": "m/N", "long_name": sdesc}),
          "sideband_receptance_imag": (sdims, side.imag, {"units": "m/N", "long_name": sdesc}),
          "quadrature_error": (dims, np.array(errors).reshape(rec.shape),
-                              {"units": "m/N", "long_name": "estimated quadrature error"})},
+                              {"units": "m/N", "long_name": "estimated error (bound on the "
+                               "zones left out, or the quadrature's estimate)"}),
+         "residue_poles": (dims, np.array(poles).reshape(rec.shape),
+                           {"long_name": "moving Floquet poles summed (0: by the quadrature; "
+                            "at rest: exact, 0)"})},
         coords={"speed": ("speed", np.asarray(speeds, dtype=float), {"units": "m/s"}),
                 "frequency": ("frequency", f, {"units": "Hz",
                                                "long_name": "frequency of the load"}),
@@ -70,6 +80,7 @@ def receptance_json(ds: xr.Dataset) -> dict:
         "sideband_receptance_real": ds.sideband_receptance_real.values.tolist(),
         "sideband_receptance_imag": ds.sideband_receptance_imag.values.tolist(),
         "quadrature_error_m_per_n": ds.quadrature_error.values.tolist(),
+        "residue_poles": ds.residue_poles.values.tolist(),
         "floquet_harmonics": HARMONICS_NOTE,
         "parameters": parameters_json(ds),
     }
