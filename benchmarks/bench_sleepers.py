@@ -2,7 +2,8 @@
 sleeper and at mid-span (4096 frequencies, exact residues) beside a finite-element rail of
 240 bays at the same accuracy (Richardson of 48 and 96 elements a bay, timed on 8
 frequencies and scaled to 4096); the moving harmonic load with its Floquet harmonics
-``n = -2 .. 2`` (4096 frequencies, one speed, the default tolerance 1e-6); the deflection
+``n = -2 .. 2`` (4096 frequencies, one speed, the default tolerance 1e-6; residues beside the
+quadrature alone); the deflection
 under a moving constant load at 32 positions across a bay with its profile
 (``fourtrack moving-load``'s work for one speed); the steady sleeper-passing forces; a bogie
 over a rail dip on the sleepers in time, beside the finite-element rail."""
@@ -57,6 +58,11 @@ class RestFiniteElement:
 
 
 class Moving:
+    """The default (residues at the moving Floquet poles, the quadrature where a frequency's
+    poles are not confirmed complete) at 30 and 80 m/s, beside the quadrature alone (the
+    former default, the test's second method) at 30 m/s; the share of frequencies done by
+    residues and the largest error estimate."""
+
     number, repeat, timeout = 1, 2, 900
 
     def setup(self):
@@ -66,9 +72,21 @@ class Moving:
     def time_fourtrack_moving_harmonics_4096_at_30_m_s(self):
         self.track.moving_receptance(self.Om, 30.0, 0.0)
 
+    def time_fourtrack_moving_harmonics_4096_at_80_m_s(self):
+        self.track.moving_receptance(self.Om, 80.0, 0.0)
+
+    def time_baseline_quadrature_moving_harmonics_4096_at_30_m_s(self):
+        self.track.moving_receptance(self.Om, 30.0, 0.0, method="quadrature")
+
     def track_moving_harmonics_largest_relative_error_estimate(self):
         out = self.track.moving_receptance(self.Om, 30.0, 0.0)
         return float(np.max(out.error / np.max(np.abs(out.values), axis=1)))
+
+    def track_moving_harmonics_share_by_residues_30_m_s(self):
+        return float(np.mean(self.track.moving_receptance(self.Om, 30.0, 0.0).poles > 0))
+
+    def track_moving_harmonics_share_by_residues_80_m_s(self):
+        return float(np.mean(self.track.moving_receptance(self.Om, 80.0, 0.0).poles > 0))
 
     def time_fourtrack_moving_load_32_positions_and_profile_one_speed(self):
         from fourtrack.study.sleepers import moving_load_json
