@@ -8,7 +8,9 @@ Floquet integral: the two differ most at the pinned-pinned resonance near 1 kHz 
 mid-span, an anti-resonance over the sleeper), which a continuous track cannot show.
 Bottom: a harmonic load of 1 kHz passing a sleeper at 30 m/s: the rail under it moves at the
 load's frequency and at the sidebands ``f + n v / d`` (``n = -2 .. 2``; ``v / d = 50 Hz``), the
-parametric excitation of the sleepers.
+parametric excitation of the sleepers.  Below: the same harmonics over the whole band at
+30 m/s, each a sum of residues at the moving Floquet poles (``residue_poles`` of them a
+frequency, confirmed complete by the argument principle; the quadrature takes over where not).
 """
 
 import matplotlib.pyplot as plt
@@ -27,7 +29,12 @@ v, f_load = 30.0, 1000.0
 side = track.moving_receptance(2 * np.pi * np.array([f_load]), v, 0.0)
 lines = f_load + np.array(SIDEBANDS) * v / d
 
-fig, (ax, bx) = plt.subplots(2, 1, figsize=(7, 7), constrained_layout=True)
+band = track.moving_receptance(2 * np.pi * f, v, 0.0)
+print(f"{np.mean(band.poles > 0):.1%} of {f.size} frequencies by residues, up to "
+      f"{band.poles.max()} poles; largest error estimate "
+      f"{np.max(band.error / np.abs(band.values).max(axis=1)):.1e} of |W_0|")
+
+fig, (ax, bx, cx) = plt.subplots(3, 1, figsize=(7, 10), constrained_layout=True)
 ax.loglog(f, np.abs(over), label="over a sleeper")
 ax.loglog(f, np.abs(mid), label="mid-span")
 ax.set(xlabel="frequency (Hz)", ylabel="|receptance| (m/N)",
@@ -39,4 +46,11 @@ bx.set(xlabel="frequency of the rail's motion under the load (Hz)",
        ylabel="|W_n / F| (m/N)", yscale="log",
        title=f"{f_load:g} Hz load passing a sleeper at {v:g} m/s: harmonics f + n v / d")
 bx.grid(True, which="both", alpha=0.3)
+for n in (0, 1, 2):
+    cx.loglog(f, np.abs(band.values[:, SIDEBANDS.index(n)]), label=f"|W_{n} / F|")
+cx.loglog(f, np.abs((over + mid) / 2), "k:", lw=1, label="at rest: mean of sleeper, mid-span")
+cx.set(xlabel="frequency of the load (Hz)", ylabel="(m/N)",
+       title=f"the harmonics of a load passing a sleeper at {v:g} m/s")
+cx.legend(loc="lower left", fontsize="small")
+cx.grid(True, which="both", alpha=0.3)
 plt.show()
