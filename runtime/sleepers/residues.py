@@ -198,8 +198,8 @@ def moving_harmonics(module: ModuleType, params: Mapping[str, float], Omega: np.
     cols = [heads.index(h) for h in sidebands]
     # zone 0: the two at-rest roots at Omega itself
     Om = np.broadcast_to(Omega, (2, n))
-    k0, clean = _settle(module, params, Om, v,
-                                _at_rest(module, params, Omega + 0j, Omega, d), d)
+    k0, clean = _settle(module, params, Om, v, _at_rest(module, params, Omega + 0j, Omega, d),
+                        d)
     terms, rel, ok = _terms(module, params, Om, v, k0, d, heads)
     clean &= ok
     clean = clean.all(axis=0)
@@ -221,8 +221,8 @@ def moving_harmonics(module: ModuleType, params: Mapping[str, float], Omega: np.
         if not pending.size:
             break
         Op = np.broadcast_to(Omega[pending], (2, 2, pending.size))
-        k, settled = _settle(module, params, Op, v,
-                                2 * last[..., pending] - prev[..., pending], d)
+        k, settled = _settle(module, params, Op, v, 2 * last[..., pending] - prev[..., pending],
+                             d)
         terms, rel, ok = _terms(module, params, Op, v, k, d, heads)
         inexact[pending] += (np.abs(terms).max(axis=0) * rel).sum(axis=(0, 1))
         good = (ok & settled).all(axis=(0, 1))
@@ -286,7 +286,7 @@ def _complete(module, params, Omega, v, found, d) -> np.ndarray:
     left = x[:, :5]
     gap = np.argmax(np.diff(left, axis=1), axis=1)
     a = (left[rows[:, 0], gap] + left[rows[:, 0], gap + 1]) / 2
-    right = x[rows, n_found[:, None] - 5 + np.arange(5)]
+    right = x[rows, np.maximum(n_found[:, None] - 5, 0) + np.arange(5)]
     gap = np.argmax(np.diff(right, axis=1), axis=1)
     b = (right[rows[:, 0], gap] + right[rows[:, 0], gap + 1]) / 2
     inside = np.sum((x > a[:, None]) & (x < b[:, None]), axis=1)
@@ -294,7 +294,7 @@ def _complete(module, params, Omega, v, found, d) -> np.ndarray:
     step = max(v * zone / pole_count.GRID_PER_ZONE, (hi - lo) / pole_count.MAX_GRID)
     crossings = pole_count.Crossings(module, params, lo - step, hi + step, step)
     count, sure = pole_count.count_zeros(module, params, Omega, v, a, b, crossings)
-    return distinct & sure & (count == inside)
+    return distinct & sure & (count == inside) & (n_found >= 6)
 
 
 def _scan(module, params, Omega, v, zones, d, heads, phase, epsrel):
