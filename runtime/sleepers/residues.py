@@ -101,7 +101,7 @@ def _at_rest(module, params, omega, Omega, d):
     """The two at-rest Floquet wavenumbers (``Im > 0``) at ``omega``, shape ``(2, ...)``."""
     tiny = 1e-9 * max(1.0, float(np.max(np.abs(Omega), initial=0.0)))
     omega = np.where(np.abs(omega) < tiny, tiny, omega)          # the free rail at rest
-    return -1j * np.log(floquet_roots(rail_waves(module, params, omega)).r) / d
+    return -1j * np.log(floquet_roots(rail_waves(module, params, omega), False).r) / d
 
 
 def _settle(module, params, Om, v, k, d):
@@ -139,14 +139,16 @@ def _residues(module, params, Om, v, k, d):
     """``K_s^2 / (d h~'(k))``, the free rail's ``N, D`` at the poles ``k``, the relative error
     of ``h~'`` and whether each pole is clean: ``h~(k) ~ 0`` and ``h~'`` known to
     ``DERIVATIVE_SPREAD``.  Where a singularity of ``h~`` lies close (the spread is large at
-    ``DELTA``) the circle is drawn ten times smaller."""
+    ``DELTA``) the circle is drawn ten, then a hundred times smaller."""
     delta = DELTA * 2 * np.pi / d
     with np.errstate(all="ignore"):
         der, spread = _derivative(module, params, Om, v, k, delta)
-        near = ~(spread <= DERIVATIVE_SPREAD)
-        if near.any():
+        for shrink in (10, 100):
+            near = ~(spread <= DERIVATIVE_SPREAD)
+            if not near.any():
+                break
             der[near], spread[near] = _derivative(module, params, Om[near], v, k[near],
-                                                  delta / 10)
+                                                  delta / shrink)
         h, w = _h(module, params, Om, v, k)
         factor = w.K_s**2 / (d * der)
         ok = (spread <= DERIVATIVE_SPREAD) & np.isfinite(factor)

@@ -34,7 +34,7 @@ class FloquetRoots:
     """The two Floquet roots ``r`` (``|r| < 1``) and ``G_hat'(r)`` at them, shape ``(2, ...)``."""
 
     r: np.ndarray
-    dG: np.ndarray
+    dG: np.ndarray | None
 
 
 def _u_coefficients(w: RailWaves):
@@ -43,8 +43,9 @@ def _u_coefficients(w: RailWaves):
     return q, b, c
 
 
-def floquet_roots(w: RailWaves) -> FloquetRoots:
-    """The roots inside the unit circle of ``1 + K_s G_hat(z) = 0``."""
+def floquet_roots(w: RailWaves, derivative: bool = True) -> FloquetRoots:
+    """The roots inside the unit circle of ``1 + K_s G_hat(z) = 0`` (and ``G_hat'`` at them,
+    unless ``derivative`` is False: ``dG`` is then None)."""
     q, b, c = _u_coefficients(w)
     Ks = w.K_s
     A = q[0] * q[1]
@@ -56,6 +57,8 @@ def floquet_roots(w: RailWaves) -> FloquetRoots:
     root = np.sqrt(u * u - 4)
     big = (u + np.where(np.real(np.conj(u) * root) >= 0, root, -root)) / 2
     r = 1 / big
+    if not derivative:
+        return FloquetRoots(r=r, dG=None)
     uu = r + 1 / r
     dG = np.sum((b * q)[:, None] / (c[:, None] - q[:, None] * uu[None]) ** 2, axis=0)
     return FloquetRoots(r=r, dG=dG * (1 - 1 / r**2))
