@@ -110,3 +110,21 @@ def test_a_slow_load_uses_the_residues_and_meets_the_receptance_at_rest():
     for j, n in enumerate((0, 1)):
         coef = np.mean(rest * np.exp(-2j * np.pi * n * x / D)[:, None], axis=0)
         assert np.max(np.abs(out.values[:, j] - coef) / np.abs(rest).max(0)) < 2e-3
+
+
+def test_residues_on_another_track_against_the_quadrature():
+    # soft, lightly damped pads on lighter sleepers at 0.65 m: another band structure
+    # (measured: all 40 frequencies by residues at 30 and 80 m/s, 2e-7 and 3e-7)
+    track = SleeperTrack.from_catalog(
+        "rail_on_sleepers", "rail_on_sleepers_uic60",
+        {"k_pad": 6e7, "c_pad": 4e3, "k_ballast": 5e7, "c_ballast": 2e4, "m_sleeper": 120.0,
+         "sleeper_spacing": 0.65})
+    Omega = 2 * np.pi * np.linspace(0.0, 5000.0, 40)
+    for v in (30.0, 80.0):
+        ref = track.moving_receptance(Omega, v, 0.1, epsrel=1e-10, method="quadrature")
+        out = track.moving_receptance(Omega, v, 0.1)
+        scale = np.abs(ref.values).max(axis=1)
+        true = np.abs(out.values - ref.values).max(axis=1)
+        assert np.count_nonzero(out.poles) >= 36
+        assert np.max(true / scale) < 1e-6
+        assert np.all(true <= out.error + 1e-9 * scale)
