@@ -129,6 +129,14 @@ class RailWaves:
         return np.sum(self.a * (1 - q**2) / ((1 - q * z) * (1 - q / z)), axis=0)
 
 
+def off_rest(omega: np.ndarray, Omega: np.ndarray) -> np.ndarray:
+    """``omega`` with the values within ``1e-9`` of the largest ``|Omega|`` (at least 1 rad/s)
+    of zero moved to that distance: the free rail at rest has no static stiffness of its own
+    (its waves' ``a_j`` are infinite there), and what uses it is smooth across."""
+    tiny = 1e-9 * max(1.0, float(np.max(np.abs(Omega), initial=0.0)))
+    return np.where(np.abs(omega) < tiny, tiny, omega)
+
+
 def free_rail(module: ModuleType, params: Mapping[str, float], omega: np.ndarray):
     """``(N, D, K_s)`` of the generated module at ``omega`` (rad/s)."""
     return module.operators(np.asarray(omega, dtype=complex), params)

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fourtrack.runtime.sleepers.green import rail_waves
+from fourtrack.runtime.sleepers.green import off_rest, rail_waves
 
 #: Height of the box's top, in zones: ``exp(Y d)`` must dwarf ``sigma`` there.
 TOP = 6.0
@@ -61,25 +61,20 @@ def u_roots(s1, s2):
 
 class Crossings:
     """The signed crossings of ``arg r = 0`` by the at-rest Floquet roots on a real frequency
-    grid ``omega`` (increasing): ``count(lo, hi)`` is their signed number between two
-    frequencies, each root followed by continuity (nearest to its value at the sample
-    before)."""
+    grid ``omega`` (increasing), each root followed by continuity: :meth:`count` is their
+    signed number between two frequencies."""
 
     def __init__(self, module, params, lo: float, hi: float, step: float):
         n = int(np.ceil((hi - lo) / step)) + 2
         self.omega = np.linspace(lo, hi, n)
-        om = self.omega.copy()
-        tiny = 1e-9 * max(1.0, float(np.max(np.abs(om))))
-        om[np.abs(om) < tiny] = tiny            # the free rail at rest is singular
-        self.module, self.params, self.tiny = module, params, tiny
-        u = u_roots(*sigmas(module, params, om + 0j))                 # (2, n)
-        u = _follow(u)
+        self.module, self.params = module, params
+        u = _follow(self.roots(self.omega))                            # (2, n)
         self.u = u
         self.steps = np.concatenate([[0], np.cumsum(_signed(u[:, :-1], u[:, 1:]))])
 
     def roots(self, omega):
-        om = np.where(np.abs(omega) < self.tiny, self.tiny, omega)
-        return u_roots(*sigmas(self.module, self.params, om + 0j))
+        """The two at-rest roots ``u_r`` at the real frequencies ``omega``."""
+        return u_roots(*sigmas(self.module, self.params, off_rest(omega, self.omega) + 0j))
 
     def count(self, w_from, w_to, u_from, u_to):
         """Signed crossings from ``w_from`` to ``w_to`` (arrays, either order), with the roots
@@ -99,24 +94,26 @@ class Crossings:
         return np.where(rising, total, -total)
 
 
+def _crossed(a, b):
+    """Whether the pair ``a`` (``(2, ...)``) matches the pair ``b`` better swapped."""
+    return np.abs(a[0] - b[0]) + np.abs(a[1] - b[1]) > np.abs(a[1] - b[0]) + np.abs(a[0] - b[1])
+
+
 def _follow(u):
-    """Order the two roots at each sample by continuity with the sample before: a swap
-    between neighbours where crossing them matches better, accumulated along the grid."""
-    a, b = u[:, :-1], u[:, 1:]
-    swap = (np.abs(b[0] - a[0]) + np.abs(b[1] - a[1]) > np.abs(b[1] - a[0]) + np.abs(b[0] - a[1]))
-    odd = np.concatenate([[False], np.cumsum(swap) % 2 == 1])
+    """Order the two roots at each sample by continuity with the sample before: the swaps
+    between neighbours, accumulated along the grid."""
+    odd = np.concatenate([[False], np.cumsum(_crossed(u[:, 1:], u[:, :-1])) % 2 == 1])
     return np.where(odd, u[::-1], u)
 
 
 def _match(a, b):
     """``a`` (``(2, ...)``) reordered to follow ``b``."""
-    swap = (np.abs(a[0] - b[0]) + np.abs(a[1] - b[1]) > np.abs(a[1] - b[0]) + np.abs(a[0] - b[1]))
-    return np.where(swap, a[::-1], a)
+    return np.where(_crossed(a, b), a[::-1], a)
 
 
 def _signed(u0, u1):
-    """Signed crossings of the positive real axis (where ``Re u_r >= 2``) between ``u0`` and ``u1`` (each root,
-    summed): ``+1`` where ``Im u`` goes from negative to positive (``u - u_r`` then turns
+    """Signed crossings of the positive real axis (where ``Re u_r >= 2``) between ``u0`` and
+    ``u1`` (each root, summed): ``+1`` where ``Im u`` goes from negative to positive (``u - u_r`` then turns
     counter-clockwise through ``pi``).  Going in increasing frequency."""
     a, b = u0.imag, u1.imag
     cross = (a < 0) != (b < 0)
@@ -170,8 +167,8 @@ def count_zeros(module, params, Omega: np.ndarray, v: float, a: np.ndarray, b: n
 
 
 def _P(module, params, Omega, v, k, d, crossings):
-    omega = Omega - v * k
-    omega = np.where(np.abs(omega) < crossings.tiny, crossings.tiny, omega)
+    """``P(k)`` at the loads' frequencies ``Omega``."""
+    omega = off_rest(Omega - v * k, crossings.omega)
     u = 2 * np.cos(k * d)
     s1, s2 = sigmas(module, params, omega)
     return u * u - s1 * u + s2

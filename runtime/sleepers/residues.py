@@ -45,9 +45,9 @@ import numpy as np
 
 from fourtrack.runtime import resources
 from fourtrack.runtime.sleepers import pole_count
-from fourtrack.runtime.sleepers.green import rail_receptance, rail_waves
+from fourtrack.runtime.sleepers.green import off_rest, rail_receptance, rail_waves
 from fourtrack.runtime.sleepers.moving import EPSREL, MovingResponse, moving_response
-from fourtrack.runtime.sleepers.rest import floquet_roots
+from fourtrack.runtime.sleepers.rest import propagation_constants
 
 #: Zones a side: at least ``ZONES`` before a tolerance is judged out of reach, at most
 #: ``MAX_ZONES``.
@@ -99,9 +99,8 @@ def _fixed_map(module, params, Omega, v, k, d):
 
 def _at_rest(module, params, omega, Omega, d):
     """The two at-rest Floquet wavenumbers (``Im > 0``) at ``omega``, shape ``(2, ...)``."""
-    tiny = 1e-9 * max(1.0, float(np.max(np.abs(Omega), initial=0.0)))
-    omega = np.where(np.abs(omega) < tiny, tiny, omega)          # the free rail at rest
-    return -1j * np.log(floquet_roots(rail_waves(module, params, omega), False).r) / d
+    omega = off_rest(omega, Omega)
+    return 1j * propagation_constants(rail_waves(module, params, omega))
 
 
 def _settle(module, params, Om, v, k, d):

@@ -125,4 +125,4 @@ def _lattices(w: RailWaves, z: np.ndarray, xs: np.ndarray) -> np.ndarray:
 def propagation_constants(w: RailWaves) -> np.ndarray:
     """``gamma`` (1/m) of the two Floquet waves: ``r = exp(-gamma d)``, ``Re gamma >= 0`` the
     decay (Np/m), ``Im gamma`` the wavenumber folded into the Brillouin zone."""
-    return -np.log(floquet_roots(w).r) / w.d
+    return -np.log(floquet_roots(w, derivative=False).r) / w.d
