@@ -81,6 +81,33 @@ def test_filon_panels_against_brute_force_gauss_legendre():
             ref[j] += (f * (wk * np.exp(1j * k.reshape(-1) * xi))[:, None]).sum(axis=0)
     scale = np.abs(out.values[0, 0]).max()
     assert np.max(np.abs(out.values[0, 1:] - ref)) / scale < 2e-6
+    # with more than eight offsets the panels' error is bounded through the Legendre
+    # coefficients instead of computed at every offset: the same values within the stated
+    # error, and a bound that holds
+    many = harmonic_transfer(TRACK.module, TRACK.params, Omega, v,
+                             (0.0, *xis, *np.linspace(-60.0, 60.0, 9)), orders)
+    true = np.max(np.abs(many.values[0, 1:3] - ref))
+    assert true / scale < 2e-6
+    assert true <= many.error[0] and many.converged.all()
+
+
+def test_the_filon_error_bound_holds_at_every_offset():
+    # the panels' |K15 - G7| at every offset against its bound from the Legendre
+    # coefficients, on the transfer integrands of real panels (measured median ratios 1.08,
+    # 1.23 and 2.0 at the three widths, at most 5.5)
+    from fourtrack.runtime.sleepers import quadrature as Q
+
+    xis = np.linspace(-150.0, 150.0, 61)
+    for width in (0.05, 0.5, 5.0):
+        k = np.linspace(-300.0, 300.0, 40)[:, None] + width * Q.X15[None, :]
+        f = _transfer_integrands(TRACK.module, TRACK.params, np.array([2 * np.pi * 700.0]),
+                                 30.0, k.reshape(1, -1), (-2, 1))[0]
+        fs = np.moveaxis(f.reshape(40, 15, -1), 1, 0).reshape(15, -1)
+        diff = Q.filon_weights(width * xis, Q._C7) @ Q._S7 - Q.filon_weights(width * xis, Q._C15)
+        exact = np.abs(diff @ fs).max(axis=0)
+        bound = np.max(np.abs(diff @ Q._P15[:, Q._HIGH]), axis=0) @ np.abs(Q._C15[Q._HIGH] @ fs)
+        assert np.all(bound >= exact * (1 - 1e-9))
+        assert np.median(bound / exact) < 3.0
 
 
 def test_point_harmonics_with_their_tail_in_closed_form_against_the_whole_line():

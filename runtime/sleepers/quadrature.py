@@ -156,6 +156,9 @@ def _filon_matrix(nodes: np.ndarray) -> np.ndarray:
 _C15, _C7 = _filon_matrix(X15), _filon_matrix(X15[1::2])
 #: Picks the 7 Gauss nodes out of the 15 Kronrod nodes.
 _S7 = np.eye(15)[1::2]
+#: ``P_m`` at the Kronrod nodes, ``(15, 15)``; the degrees the Gauss rule's interpolant misses.
+_P15 = np.polynomial.legendre.legvander(X15, 14)
+_HIGH = np.arange(7, 15)
 
 
 def filon_weights(omega: np.ndarray, C: np.ndarray) -> np.ndarray:
@@ -184,6 +187,12 @@ def integrate_oscillating(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], n
     the oscillation ``exp(i k xi)``: a wheel 20 m away costs no more than one at 2 m.  The
     estimate is ``|K15 - G7|`` of the two Filon rules, the largest over the ``xi`` and the
     outputs (conservative: the Kronrod value is used; tested against brute-force panels).
+    With more ``xi`` than eight it is bounded from above instead of computed at every
+    ``xi``: in the Legendre basis ``f = sum_m c_m P_m`` (``m <= 14``) the two rules differ
+    only on ``m >= 7``, so ``|K15 - G7| <= sum_m |c_m| max_xi |D_m(xi)|`` (``D_m`` the
+    rules' difference on ``P_m``): eight numbers a panel and output instead of one per
+    ``xi`` (a train's 135 wheel separations; ``tests/test_sleeper_passing.py`` checks the
+    bound against the estimate at every ``xi``).
     ``epsabs`` (per integrand) lets the caller measure the tolerance against a larger
     integral than these.
     """
@@ -193,15 +202,19 @@ def integrate_oscillating(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], n
                     + 3 * 8.0 * MAX_PANELS,
                     {"field points xi": str(xis.size), "integrands": str(n)},
                     "ask for fewer field points at a time")
-    weights: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+    weights: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    by_coefficients = xis.size > _HIGH.size
 
     def rules(width):
-        """Kronrod's Filon weights ``(x, 15)`` for the panels of half-width ``width`` and
-        their difference to Gauss's: the panels' widths are the first grid's halved, a few
-        distinct ones, each computed once (a spherical Bessel call costs more than a panel)."""
+        """Kronrod's Filon weights ``(x, 15)`` for the panels of half-width ``width``, their
+        difference to Gauss's and that difference's largest size on each Legendre
+        polynomial ``P_7 .. P_14`` over the ``xi`` (:func:`filon_bounds`): the panels' widths
+        are the first grid's halved, a few distinct ones, each computed once (a spherical
+        Bessel call costs more than a panel)."""
         if width not in weights:
             k15 = filon_weights(width * xis, _C15)
-            weights[width] = k15, filon_weights(width * xis, _C7) @ _S7 - k15
+            diff = filon_weights(width * xis, _C7) @ _S7 - k15
+            weights[width] = k15, diff, np.max(np.abs(diff @ _P15[:, _HIGH]), axis=0)
         return weights[width]
 
     def evaluate(idx, lo, hi):
@@ -226,9 +239,13 @@ def integrate_oscillating(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], n
             for u, width in enumerate(widths):
                 sel = np.flatnonzero(which == u)
                 fs = np.moveaxis(f[sel], 1, 0).reshape(15, -1)            # (15, p c)
-                d = (rules(width)[1] @ fs).reshape(xis.size, sel.size, -1)
                 # |exp(i mid xi)| = 1: the difference needs no phase
-                err[sel] = half[sel] * np.sqrt(np.max(d.real**2 + d.imag**2, axis=(0, 2)))
+                if by_coefficients:
+                    size = rules(width)[2] @ np.abs(_C15[_HIGH] @ fs)     # (p c,)
+                    err[sel] = half[sel] * np.max(size.reshape(sel.size, -1), axis=1)
+                else:
+                    d = (rules(width)[1] @ fs).reshape(xis.size, sel.size, -1)
+                    err[sel] = half[sel] * np.sqrt(np.max(d.real**2 + d.imag**2, axis=(0, 2)))
                 groups.append((s + sel, mid[sel], width, fs))
             chunks.extend(groups)
             errs.append(err)
