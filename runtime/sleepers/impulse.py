@@ -55,8 +55,11 @@ IMAGE_STRIDE = 16     # the images are smooth and small: every 16th band frequen
 MEMORY = 0.1
 #: Measured cost of the wavenumber integrals (s per frequency, 2 cores, 3 wheel offsets, 8
 #: harmonics, at the default tolerance): 2.9 ms, the band's and the images' together (a bogie's
-#: 1251 frequencies 3.6 s; 63 offsets 12.9 s, 135 18.4 s, 183 23.1 s).
+#: 1251 frequencies 2.9-3.6 s; 63 offsets 8.5 s, 135 11.8 s).
 SECONDS_PER_FREQUENCY = 2.9e-3
+#: How that cost grows with the wheel offsets beyond a bogie's three: like their power 0.4
+#: (measured 0.35 and 0.37 at 63 and 135 offsets: the Filon panels are shared by all of them).
+OFFSET_EXPONENT = 0.4
 
 
 @dataclass(frozen=True)
@@ -101,10 +104,10 @@ class PeriodicImpulses:
 
 def impulses_seconds(n_p: int, offsets: int) -> float:
     """Rough time (s) of one period's wavenumber integrals: the band's ``n_p`` frequencies
-    (both signs from ``n_p / 2``) and the images, growing like the square root of the wheel
-    offsets beyond a bogie's three (measured: within 30 % above, from 3 to 183 offsets)."""
+    (both signs from ``n_p / 2``) and the images, growing like ``OFFSET_EXPONENT`` of the
+    wheel offsets beyond a bogie's three (measured: 13-15 % above at 63 and 135 offsets)."""
     frequencies = n_p // 2 + 1 + 2 * IMAGES * (n_p // 2) // IMAGE_STRIDE
-    return SECONDS_PER_FREQUENCY * frequencies * np.sqrt(max(1.0, offsets / 3))
+    return SECONDS_PER_FREQUENCY * frequencies * max(1.0, offsets / 3) ** OFFSET_EXPONENT
 
 
 def periodic_impulses(track: SleeperTrack, v: float, positions: np.ndarray, dt: float,
