@@ -31,12 +31,13 @@ resonances), or a pole did not settle, is computed by the wavenumber quadrature 
 :func:`~fourtrack.runtime.sleepers.moving.moving_response` instead.  ``v < 0`` is the mirror
 image: ``W_n(v, x0) = W_-n(-v, d - x0)``.  It is not computed directly because for ``v < 0``
 the support's own resonances (``K_s``'s poles, at ``Omega - v k = omega_r``, ``Im omega_r >
-0``) lie above the axis, and beside each the integrand has a pole that no Floquet sequence
+0``) lie above the axis, with poles of the integrand beside them that no Floquet sequence
 follows (measured at ``Omega = 0``, ``v = -30`` m/s: a zero of ``h`` at ``(-3.791 + 0.521 i)
-2 pi / d`` beside ``K_s``'s pole at ``(-3.793 + 0.465 i) 2 pi / d``; the sums without it
-wrong by 1e-4 and more), and ``P`` of the count has ``K_s``'s poles in its box.  The same
-holds for a point behind the load (``exp(i k xi)``, ``xi < 0``, closes the contour below),
-which is why the transfers between wheels stay with the quadrature.
+2 pi / d`` beside ``K_s``'s pole at ``(-3.793 + 0.465 i) 2 pi / d``; over 0-5 kHz the sums
+without such poles were off by 6e-5 to 9e-2 of the largest harmonic), and the count's ``P``
+has ``K_s``'s poles in its box.  The same holds below the axis for a point behind the load
+(``exp(i k xi)``, ``xi < 0``, closes the contour below), which is why the transfers between
+wheels stay with the quadrature.
 
 Accuracy (``tests/test_sleeper_residues.py``, against the quadrature at 1e-10, 10 to 120 m/s,
 0 to 5 kHz): the true error is below the reported bound, and below ``epsrel`` of the largest
