@@ -6,7 +6,8 @@ frequencies and scaled to 4096); the moving harmonic load with its Floquet harmo
 quadrature alone); the deflection
 under a moving constant load at 32 positions across a bay with its profile
 (``fourtrack moving-load``'s work for one speed); the steady sleeper-passing forces; a bogie
-over a rail dip on the sleepers in time, beside the finite-element rail."""
+over a rail dip on the sleepers in time, beside the finite-element rail; the bay-averaged
+PSDs over a random profile."""
 
 import sys
 from pathlib import Path
@@ -201,3 +202,42 @@ class DipPassage:
         fe.passage(dict(self.vehicle.params), 80.0, -18 * fe.d, 44, sub=8,
                    irregularity=self.dip.profile)
         return time.perf_counter() - t
+
+
+class RandomProfile:
+    """A ``[spectrum]`` on the sleepers at its defaults (bay-averaged PSDs, four sidebands a
+    side, the input grid refined to 1 % of the RMS): the paper's bogie at 80 m/s over the
+    German high-disturbance profile (1 m to 50 m) and over a short-wave roughness (1 m to
+    5 cm, across the rail's pinned-pinned peak), and the four-car Manchester benchmark train
+    over the German profile; the input frequencies the refinement took beside them."""
+
+    number, repeat, timeout = 1, 1, 900
+
+    def setup(self):
+        from fourtrack.runtime.excitation.spectra import TableSpectrum, builtin
+        from fourtrack.runtime.vehicle.formation import load_train
+        from fourtrack.runtime.vehicle.train import Train, Vehicle
+
+        self.track = _track()
+        self.bogie = Train([Vehicle.from_catalog("bogie_5dof_hertz", "bogie_5dof_hertz_paper")])
+        self.train = load_train("manchester_benchmark_train").train
+        self.german = builtin("german_high")
+        self.band = (2 * np.pi / 50.0, 2 * np.pi / 1.0)
+        self.rough = TableSpectrum.from_roughness_levels([1.0, 0.2, 0.05], [20.0, 10.0, 0.0])
+
+    def _run(self, train, spectrum, band=None):
+        from fourtrack.runtime.sleepers.stationary import sleeper_stationary_response
+
+        return sleeper_stationary_response(self.track, train, 80.0, spectrum, band)
+
+    def time_fourtrack_random_profile_bogie_80_m_s_german_high(self):
+        self._run(self.bogie, self.german, self.band)
+
+    def time_fourtrack_random_profile_bogie_80_m_s_short_wave_roughness(self):
+        self._run(self.bogie, self.rough)
+
+    def time_fourtrack_random_profile_4_car_train_80_m_s_german_high(self):
+        self._run(self.train, self.german, self.band)
+
+    def track_random_profile_input_frequencies_short_wave_roughness(self):
+        return self._run(self.bogie, self.rough).approximations["input_frequencies"]

@@ -9,6 +9,8 @@ sleeper_passing                a train's steady contact forces on a smooth rail 
                                sleepers: the sleeper-passing harmonics (runtime.sleepers)
 sleeper_track_passage          a train over a dip or profile on the sleepers, in time, with
                                linear or Hertz contact (runtime.contact.sleepers)
+sleeper_stationary_response    PSD/RMS over a random profile on the sleepers, averaged over a
+                               bay (runtime.sleepers)
 load_train, list_trains        a train by name or from a train file: a Formation, its
                                ``train`` placed coupler to coupler (runtime.vehicle.formation)
 CosineDip, Harmonic, SampledProfile
@@ -42,6 +44,7 @@ _API = {
     "Track": "fourtrack.runtime.track.track",
     "SleeperTrack": "fourtrack.runtime.sleepers.track",
     "sleeper_passing": "fourtrack.runtime.sleepers.passage",
+    "sleeper_stationary_response": "fourtrack.runtime.sleepers.stationary",
     "Vehicle": "fourtrack.runtime.vehicle.train",
     "Train": "fourtrack.runtime.vehicle.train",
     "load_train": "fourtrack.runtime.vehicle.formation",

@@ -46,8 +46,10 @@ LAYERS = {
                                   "fourtrack.runtime.track"},
     # the rail on discrete supports: its own Green's functions, beside the continuous track,
     # and the vehicles that roll over it
+    # (its stationary random response reads the spectra and the continuous track's result)
     "fourtrack.runtime.sleepers": {"fourtrack.runtime", "fourtrack.runtime.catalog",
-                                   "fourtrack.runtime.track", "fourtrack.runtime.vehicle"},
+                                   "fourtrack.runtime.track", "fourtrack.runtime.vehicle",
+                                   "fourtrack.runtime.excitation", "fourtrack.runtime.passage"},
     # contact in time: on the track's receptances (continuous or on sleepers) and the
     # vehicles' matrices
     "fourtrack.runtime.contact": {"fourtrack.runtime", "fourtrack.runtime.catalog",

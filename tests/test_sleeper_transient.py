@@ -265,7 +265,6 @@ def test_the_scenario_runs_the_passage_on_the_sleepers():
 
 @pytest.mark.parametrize("change, words", [
     ("[output]\nsnapshot_times = [0.0]\nsnapshot_x = [0.0, 1.0, 11]\n", "snapshots"),
-    ("[spectrum]\nname = \"german_high\"\n", r"\[spectrum\]"),
     ("[output]\nreceptance = [1.0, 100.0, 10]\n", "receptance"),
 ])
 def test_the_scenario_refuses_what_the_sleepers_do_not_compute(tmp_path, change, words):

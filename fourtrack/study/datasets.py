@@ -15,6 +15,8 @@ from fourtrack.runtime.passage.simulation import (
     Simulation,
 )
 from fourtrack.runtime.passage.stationary import stationary_response
+from fourtrack.runtime.sleepers.stationary import sleeper_stationary_response
+from fourtrack.runtime.sleepers.track import SleeperTrack
 from fourtrack.runtime.track.track import Track
 from fourtrack.runtime.vehicle.train import Train
 from fourtrack.study.passage_arrays import dof_names, passage_arrays
@@ -138,8 +140,10 @@ def stationary_dataset(scenario: Scenario, n: int = 2001) -> xr.Dataset:
     a speed's spectrum covers).  Band levels: contact force dB re 1 N, displacements dB re
     1 um (``10 log10`` of the band's mean square over the reference squared)."""
     sp, band = scenario.spectrum, scenario.spectrum_band or scenario.spectrum.valid
-    resps = [stationary_response(scenario.track, scenario.train, v, sp, band)
-             for v in scenario.speeds]
+    # on the sleepers the response is cyclostationary: its PSDs are averaged over a bay
+    respond = (sleeper_stationary_response if isinstance(scenario.track, SleeperTrack)
+               else stationary_response)
+    resps = [respond(scenario.track, scenario.train, v, sp, band) for v in scenario.speeds]
     f = np.geomspace(min(r.frequency[0] for r in resps), max(r.frequency[-1] for r in resps), n)
 
     def on_grid(r, S):
@@ -205,6 +209,16 @@ def stationary_dataset(scenario: Scenario, n: int = 2001) -> xr.Dataset:
                     spectrum_band_rad_per_m=f"{band[0]:.6g} .. {band[1]:.6g}",
                     stationary_accuracy="RMS by the trapezoidal rule on a log grid; "
                                         "rms_*_error estimates its error")
+    if resps[0].approximations is not None:
+        a = [r.approximations for r in resps]
+        ds.attrs.update(
+            stationary_accuracy="on the sleepers: the PSDs averaged over a bay (the response "
+            "is cyclostationary), without the smooth rail's sleeper-passing lines; RMS by the "
+            "trapezoidal rule on an input grid refined to its error estimate rms_*_error",
+            stationary_sidebands=a[0]["sidebands"],
+            stationary_sideband_truncation=max(x["truncation"] for x in a),
+            stationary_quadrature_error=max(x["quadrature_error"] for x in a),
+            stationary_input_frequencies=", ".join(str(x["input_frequencies"]) for x in a))
     return ds
 
 

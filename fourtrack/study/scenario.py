@@ -286,18 +286,18 @@ def _track(model, parameters, overrides) -> Track | SleeperTrack:
 
 def _check_on_sleepers(r: Reader, data: Mapping, irregularity, output: Output, spectrum,
                        wheels) -> None:
-    """What a passage on a rail on sleepers computes: the contact, the wheels, the rail under
-    them and at fixed points, in time over a dip or a sampled profile; everything else is
-    refused by name."""
+    """What a study on a rail on sleepers computes: the contact, the wheels, the rail under
+    them and at fixed points, in time over a dip or a sampled profile, and the bay-averaged
+    PSDs over a [spectrum]; everything else is refused by name."""
     w = "track"
-    if "irregularity" not in data:
+    if "irregularity" not in data and spectrum is None:
         raise r.fail("irregularity", "a rail on sleepers needs a cosine_dip or sampled "
-                     "irregularity (on a smooth rail: `fourtrack sleeper-passing`)")
+                     "irregularity or a [spectrum] (on a smooth rail: `fourtrack "
+                     "sleeper-passing`)")
     if isinstance(irregularity, Harmonic):
         raise r.fail("irregularity", "a harmonic irregularity on the sleepers is a steady "
                      "state: `fourtrack sleeper-passing ... --wavelength L --amplitude A`")
-    for what, bad in (("[spectrum]", spectrum is not None),
-                      ("[[wheel_irregularities]]", bool(wheels)),
+    for what, bad in (("[[wheel_irregularities]]", bool(wheels)),
                       ("[soil]", "soil" in data),
                       ("[output] snapshots", bool(output.snapshot_times)),
                       ("[output] receptance (use `fourtrack receptance rail_on_sleepers`)",
@@ -305,7 +305,7 @@ def _check_on_sleepers(r: Reader, data: Mapping, irregularity, output: Output, s
         if bad:
             raise r.fail(w, f"a rail on sleepers does not take {what} yet: its passage gives "
                             "the contact forces, the wheels, the rail under them and at fixed "
-                            "points")
+                            "points, and a [spectrum] their PSDs")
 
 
 @dataclass(frozen=True)

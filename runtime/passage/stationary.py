@@ -42,6 +42,8 @@ class StationaryResponse:
     vehicle_psd: list[np.ndarray]  # per vehicle (n_f, n_dofs), m^2/Hz or rad^2/Hz
     rms: dict
     rms_error: dict
+    #: further approximations by name (a rail on sleepers: its sidebands' truncation)
+    approximations: dict | None = None
 
     def band_levels(self, name: str, reference: float) -> tuple[np.ndarray, np.ndarray]:
         """One-third-octave band levels ``10 log10(∫_band S df / reference^2)`` (dB) of output
@@ -68,7 +70,9 @@ def transfer_functions(track: Track, train: Train, v: float, frequency: np.ndarr
     return contact_response(track, train, v, Om, np.ones(Om.size))
 
 
-def _rms(S: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def log_grid_rms(S: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``sqrt(int S df)`` along axis 0 by the trapezoidal rule in ``log f``, and the
+    difference to the same rule on every other point (the error estimate)."""
     x = np.log(f)
     full = np.trapezoid(S * f[:, None], x, axis=0)
     half = np.trapezoid(S[::2] * f[::2, None], x[::2], axis=0)
@@ -94,9 +98,9 @@ def stationary_response(track: Track, train: Train, v: float, spectrum: Spectrum
     vehicle = [np.abs(d) ** 2 * S_in[:, None] for d in train.vehicle_dofs(H.Omega, H.wheel)]
     rms, err = {}, {}
     for name, S in [*psd.items(), ("irregularity", S_in[:, None])]:
-        rms[name], err[name] = _rms(S, f)
+        rms[name], err[name] = log_grid_rms(S, f)
     for i, Sv in enumerate(vehicle):
-        rms[f"vehicle_{i + 1}"], err[f"vehicle_{i + 1}"] = _rms(Sv, f)
+        rms[f"vehicle_{i + 1}"], err[f"vehicle_{i + 1}"] = log_grid_rms(Sv, f)
     return StationaryResponse(frequency=f, speed=float(v), psd_irregularity=S_in,
                               psd_contact_force=psd["contact_force"], psd_wheel=psd["wheel"],
                               psd_rail=psd["rail"], vehicle_psd=vehicle, rms=rms,
