@@ -101,3 +101,8 @@ def test_bad_input_is_refused_by_name():
         irregularity_harmonics(TRACK, BOGIE, -1.0, [10.0])
     with pytest.raises(checks.InputValueError, match="harmonics = 30"):
         irregularity_harmonics(TRACK, BOGIE, 80.0, [10.0], harmonics=30)
+    # the continuous track's function names the sleepers' own
+    from fourtrack.runtime.passage.stationary import stationary_response
+
+    with pytest.raises(checks.InputValueError, match="use sleeper_stationary_response"):
+        stationary_response(TRACK, BOGIE, 80.0, ROUGH)

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fourtrack.runtime import checks
 from fourtrack.runtime.excitation.spectra import BAND_EDGE, Spectrum, third_octave_bands
 from fourtrack.runtime.passage.interaction import contact_response
 from fourtrack.runtime.track.track import Track
@@ -87,6 +88,10 @@ def stationary_response(track: Track, train: Train, v: float, spectrum: Spectrum
     ``band`` (rad/m) defaults to the spectrum's valid range; the frequencies are
     ``v kappa / 2 pi`` over it, ``n`` log-spaced points (odd, for the error estimate).
     """
+    if not isinstance(track, Track):
+        raise checks.InputValueError(
+            f"stationary_response: track is a {type(track).__name__}; on a rail on sleepers "
+            "the response is cyclostationary: use sleeper_stationary_response")
     band = spectrum.valid if band is None else band
     spectrum._check_band(*band)
     n = n + 1 - n % 2
