@@ -26,7 +26,7 @@ read off the input grid by log-log interpolation.  The RMS is ``sqrt(sum_q int |
 df')`` over the input grid (the trapezoidal rule in ``log f'``), which is refined where the
 power is until its error estimate is below ``rtol`` (:func:`input_grid`; the catalog rail has
 no damping of its own and its pinned-pinned peak near 1 kHz is sharp: a short-wave roughness
-over it takes some 650 points at 1 %, a track-geometry spectrum below 100 Hz about 140).  It
+over it takes some 600 points at 1 %, a track-geometry spectrum below 100 Hz about 140).  It
 holds the power that the sidebands fold below the PSD axis, which starts at the band's lowest
 frequency; pointwise the PSD carries the interpolation between the input points (about
 ``rtol``: measured 1 % at 1 %, 0.1-0.2 % at 0.1 %).  Not included: the deterministic lines of
@@ -242,9 +242,11 @@ def input_grid(harmonics, integrand, lo: float, hi: float, rtol: float):
     (the sum of the intervals' estimates) and the rounds made."""
     H = harmonics(np.geomspace(lo, hi, START_POINTS))
     y = integrand(H)
-    est = np.full((START_POINTS - 1, y.shape[1]), np.inf)    # relative error per interval
+    err = np.full((START_POINTS - 1, y.shape[1]), np.inf)    # absolute, per interval
     rounds = 0
     while H.frequency.size < MAX_POINTS:
+        # relative to each output's power as now known
+        est = err / np.maximum(_log_trapezoid(y, H.frequency), 1e-300)
         worst = est.max(axis=1)
         order = np.argsort(-worst, kind="stable")
         with np.errstate(invalid="ignore"):         # inf - inf: every interval still unknown
@@ -263,16 +265,14 @@ def input_grid(harmonics, integrand, lo: float, hi: float, rtol: float):
         a, b, c = y[i] * g[i, None], y[i + 1] * g[i + 1, None], ym * mid[:, None]
         coarse = (a + b) / 2 * (x1 - x0)[:, None]
         fine = (a + c) / 2 * (xm - x0)[:, None] + (c + b) / 2 * (x1 - xm)[:, None]
-        total = np.maximum(_log_trapezoid(y, g), 1e-300)
-        half = np.abs(fine - coarse) / total / 2
+        half = np.abs(fine - coarse) / 2
         # each point carries the estimate of the interval to its right
-        carried = np.concatenate([est, np.zeros((1, est.shape[1])), half])
+        carried = np.concatenate([err, np.zeros((1, err.shape[1])), half])
         carried[i] = half
         H, sort = _merge(H, Hm)
         y = np.concatenate([y, ym])[sort]
-        est = carried[sort][:-1]
-    total = np.maximum(_log_trapezoid(y, H.frequency), 1e-300)
-    return H, np.minimum(est.sum(axis=0), 1.0) * total, rounds
+        err = carried[sort][:-1]
+    return H, np.minimum(err.sum(axis=0), _log_trapezoid(y, H.frequency)), rounds
 
 
 def _merge(H: IrregularityHarmonics, more: IrregularityHarmonics):
