@@ -208,7 +208,7 @@ def integrate_oscillating(fun: Callable[[np.ndarray, np.ndarray], np.ndarray], n
     def rules(width):
         """Kronrod's Filon weights ``(x, 15)`` for the panels of half-width ``width``, their
         difference to Gauss's and that difference's largest size on each Legendre
-        polynomial ``P_7 .. P_14`` over the ``xi`` (:func:`filon_bounds`): the panels' widths
+        polynomial ``P_7 .. P_14`` over the ``xi`` (the bound above): the panels' widths
         are the first grid's halved, a few distinct ones, each computed once (a spherical
         Bessel call costs more than a panel)."""
         if width not in weights:
