@@ -1,7 +1,9 @@
 """The stationary random response on the sleepers: each profile harmonic's sidebands against
 the harmonic-irregularity steady state (a second solve in the package, with five times the
-harmonics, itself checked against the finite-element rail), and the bay-averaged PSD's
-power against the RMS summed over the input band (the sidebands moved and folded at 0)."""
+harmonics, itself checked against the finite-element rail), the bay-averaged PSD's power
+against the RMS summed over the input band (the sidebands moved and folded at 0) and
+against harmonics summed by hand, and the RMS against a passage in time over a
+realisation (statistical)."""
 
 import numpy as np
 import pytest
@@ -42,13 +44,20 @@ def test_each_profile_harmonic_against_the_harmonic_irregularity_steady_state():
         np.testing.assert_allclose(out.wheel[i, 4] - out.rail[i, 4], e, rtol=0, atol=1e-12)
 
 
-def test_the_bay_averaged_psd_against_the_harmonics_summed_by_hand():
-    # wavelengths 0.2 .. 1 m at 80 m/s: input 80 .. 400 Hz, sleeper passing at 133.3 Hz
-    v, band = 80.0, (2 * np.pi / 1.0, 2 * np.pi / 0.2)
+#: wavelengths 0.2 .. 1 m at 80 m/s: input 80 .. 400 Hz, sleeper passing at 133.3 Hz
+V, BAND = 80.0, (2 * np.pi / 1.0, 2 * np.pi / 0.2)
+AXIS = np.concatenate([np.geomspace(1e-3, 1.0, 400),
+                       np.linspace(1.0, 400 + 4 * V / TRACK.spacing, 100_000)[1:]])
+
+
+@pytest.fixture(scope="module")
+def response():
+    return sleeper_stationary_response(TRACK, BOGIE, V, ROUGH, band=BAND, psd_frequency=AXIS)
+
+
+def test_the_bay_averaged_psd_against_the_harmonics_summed_by_hand(response):
+    v, axis, r = V, AXIS, response
     fd = v / TRACK.spacing
-    axis = np.concatenate([np.geomspace(1e-3, 1.0, 400), np.linspace(1.0, 400 + 4 * fd,
-                                                                       100_000)[1:]])
-    r = sleeper_stationary_response(TRACK, BOGIE, v, ROUGH, band=band, psd_frequency=axis)
     # the power on the axis (the sidebands moved by q v / d, those below 0 folded) against
     # the input band's sum, within the stated error (measured 1e-4 and 1e-3 of the RMS)
     for name in ("contact_force", "rail", "wheel"):
@@ -72,6 +81,25 @@ def test_the_bay_averaged_psd_against_the_harmonics_summed_by_hand():
     # RMS): measured 1.1 % and 0.9 % here, 0.08 % and 0.2 % at rtol = 1e-3
     np.testing.assert_allclose(r.psd_contact_force[at], by_hand, rtol=2e-2)
     assert r.approximations["sidebands"] == 4 and r.approximations["truncation"] < 1e-3
+
+
+def test_the_rms_against_a_passage_in_time_over_a_realisation(response):
+    # a second method: the time-domain passage (periodically modulated impulse responses,
+    # linear springs) over a 48 m realisation of the same band, less the smooth rail's
+    # sleeper-passing forces (superposition), its mean square over 0.43 s after the entry
+    # transient.  A statistical check: about 0.43 s x 320 Hz of record, so about 5 % on the
+    # RMS (measured with seeds 1, 2, 3: 1.015 / 0.975, 1.041 / 1.032, 1.019 / 1.011)
+    from fourtrack.runtime.contact.sleepers import sleeper_track_passage
+    from fourtrack.runtime.excitation.spectra import realisation
+
+    steady = sleeper_passing(TRACK, BOGIE, V)
+    profile = realisation(ROUGH, 48.0, 0.01, 1, band=BAND, x0=0.0)
+    p = sleeper_track_passage(TRACK, BOGIE, V, profile, t_start=0.0, t_end=0.6)
+    smooth = steady.static_load + (np.exp(2j * np.pi * np.outer(p.time, steady.frequency))
+                                   @ steady.force).real
+    late = (p.time >= 0.15) & (p.time <= 0.58)
+    rms = np.sqrt(np.mean((p.total_contact_force - smooth)[late] ** 2, axis=0))
+    np.testing.assert_allclose(rms, response.rms["contact_force"], rtol=0.12)
 
 
 def test_the_scenario_gives_the_function_s_psds():
