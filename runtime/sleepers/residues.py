@@ -20,8 +20,14 @@ over the zeros ``k_p`` of ``h`` with ``Im k_p > 0``, the moving Floquet poles::
 a Brillouin zone on average (the track's two Floquet waves at the frequency ``Omega - v k``
 the zone sees).  They are followed zone by zone outwards from zone 0, each by Newton's method
 on ``k = K(k)`` (the at-rest Floquet root at ``Omega - v k``, which lies above the axis by
-construction) from the straight continuation of its sequence; ``h~'`` by a four-point circle
-(error ``O(DELTA^4)``; its real and imaginary pairs compared, the error added).  The terms
+construction) from the straight continuation of its sequence.  ``h~'`` comes from the
+Floquet quadratic: ``h~ = P~ / D~`` exactly, with ``P~ = A u^2 + B u + C`` (``u = 2 cos k d``;
+the coefficients of :func:`~fourtrack.runtime.sleepers.rest.floquet_roots`, bounded) and
+``D~ = b_1 (c_2 - q_2 u) + b_2 (c_1 - q_1 u)``, so at a pole ``h~' = P~' / D~``, ``P~'`` by the
+chain rule with the coefficients' ``omega``-derivatives by central differences at two steps
+(Richardson's value; their gap, the error, is added).  Where that is not clean (the free rail
+nearly static, ``|beta d| < 1e-2``, or a check fails) ``h~'`` is taken on a four-point circle
+(error ``O(DELTA^4)``; its real and imaginary pairs compared).  The terms
 fall like ``|m|^-4`` with the zone ``m`` (Timoshenko rail): zones are added until the bound on
 the rest, ``|c_M| (M / 2 + 1)`` a side for terms falling at least like ``|m|^-3``, is below the
 tolerance.  Then the argument principle (:mod:`fourtrack.runtime.sleepers.pole_count`)
@@ -55,7 +61,11 @@ from fourtrack.runtime import resources
 from fourtrack.runtime.sleepers import pole_count
 from fourtrack.runtime.sleepers.green import off_rest, rail_receptance, rail_waves
 from fourtrack.runtime.sleepers.moving import EPSREL, MovingResponse, moving_response
-from fourtrack.runtime.sleepers.rest import propagation_constants
+from fourtrack.runtime.sleepers.rest import (
+    floquet_quadratic,
+    propagation_constants,
+    u_coefficients,
+)
 
 #: Zones a side: at least ``ZONES`` before a tolerance is judged out of reach, at most
 #: ``MAX_ZONES``.
@@ -70,6 +80,10 @@ DELTA = 1e-6
 #: The largest relative spread of the derivative's two central pairs accepted (the circle's
 #: own error is about its square).
 DERIVATIVE_SPREAD = 1e-4
+#: The step of the Floquet coefficients' ``omega``-derivatives, relative to ``|omega| + 10``
+#: rad/s, and the largest error of ``h~'`` accepted from them (the circle's, as above).
+OMEGA_STEP = 1e-5
+DERIVATIVE_ERROR = DERIVATIVE_SPREAD**2
 #: Frequencies computed together (the poles found are kept: 8 kB a frequency), and in
 #: a search afresh (four starts a zone).
 BLOCK = 4096
@@ -144,9 +158,41 @@ def _derivative(module, params, Om, v, k, delta):
 
 def _residues(module, params, Om, v, k, d):
     """``K_s^2 / (d h~'(k))``, the free rail's ``N, D`` at the poles ``k``, the relative error
-    of ``h~'`` and whether each pole is clean: ``h~(k) ~ 0`` and ``h~'`` known to
-    ``DERIVATIVE_SPREAD``.  Where a singularity of ``h~`` lies close (the spread is large at
-    ``DELTA``) the circle is drawn ten, then a hundred times smaller."""
+    of ``h~'`` and whether each pole is clean: ``P~(k) ~ 0`` and ``h~'`` known to
+    ``DERIVATIVE_ERROR`` (module docstring); the others by :func:`_ring_residues`."""
+    with np.errstate(all="ignore"):
+        omega = Om - v * k
+        w = rail_waves(module, params, omega)
+        (A, B, C), (q, b, c) = floquet_quadratic(w), u_coefficients(w)
+        u, du = 2 * np.cos(k * d), -2 * d * np.sin(k * d)
+        step = OMEGA_STEP * (np.abs(omega) + 10.0)
+
+        def slope(h):
+            """``P~'(k)`` with the coefficients' ``omega``-derivatives over ``+-h``."""
+            up, down = (floquet_quadratic(rail_waves(module, params, omega + s * h))
+                        for s in (1, -1))
+            dA, dB, dC = ((x - y) / (2 * h) for x, y in zip(up, down, strict=True))
+            return (2 * A * u + B) * du - v * ((dA * u + dB) * u + dC)
+
+        near, far = slope(step), slope(2 * step)
+        der = (4 * near - far) / 3 / (b[0] * (c[1] - q[1] * u) + b[1] * (c[0] - q[0] * u))
+        rel = np.abs(far - near) / (3 * np.abs(near))
+        factor = w.K_s**2 / (d * der)
+        ok = np.isfinite(factor) & (rel <= DERIVATIVE_ERROR)
+        ok &= np.abs((A * u + B) * u + C) <= 1e-8 * (np.abs(A * u * u) + np.abs(B * u)
+                                                     + np.abs(C))
+        ok &= np.min(np.abs(w.beta), axis=0) * d >= 1e-2
+    if not ok.all():
+        bad = ~ok
+        factor[bad], _, _, rel[bad], ok[bad] = _ring_residues(module, params, Om[bad], v,
+                                                              k[bad], d)
+    return factor, w.N, w.D, rel, ok
+
+
+def _ring_residues(module, params, Om, v, k, d):
+    """:func:`_residues` with ``h~'`` on the four-point circle: clean where ``h~(k) ~ 0`` and
+    ``h~'`` is known to ``DERIVATIVE_SPREAD``.  Where a singularity of ``h~`` lies close (the
+    spread is large at ``DELTA``) the circle is drawn ten, then a hundred times smaller."""
     delta = DELTA * 2 * np.pi / d
     with np.errstate(all="ignore"):
         der, spread = _derivative(module, params, Om, v, k, delta)
@@ -328,9 +374,13 @@ def _scan(module, params, Omega, v, zones, d, heads, phase, epsrel):
         k[:, lag:][twin] = np.nan
     k = np.take_along_axis(k, np.argsort(k.real, axis=1), axis=1)
     keep = np.isfinite(k.real)
-    kk = np.where(keep, k, 1j * zone)                      # placeholders, dropped below
-    terms, rel, ok = _terms(module, params, Om[:, :k.shape[1]], v, kk, d, heads)
-    terms = np.where(keep, terms, 0) * phase[:, :, None]
+    # the terms at the poles kept only (the rest of the rows is padding)
+    terms = np.zeros((len(heads),) + k.shape, dtype=complex)
+    rel, ok = np.zeros(k.shape), np.ones(k.shape, dtype=bool)
+    if keep.any():
+        terms[:, keep], rel[keep], ok[keep] = _terms(module, params, Om[:, :k.shape[1]][keep],
+                                                     v, k[keep], d, heads)
+    terms = terms * phase[:, :, None]
     total = terms.sum(axis=2)
     inexact = np.where(keep, np.abs(terms).max(axis=0) * rel, 0).sum(axis=1)
     # the outermost zones a side, as in the zone-by-zone sum

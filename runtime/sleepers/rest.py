@@ -37,20 +37,29 @@ class FloquetRoots:
     dG: np.ndarray | None
 
 
-def _u_coefficients(w: RailWaves):
+def u_coefficients(w: RailWaves):
+    """``q = exp(-beta d)``, ``b = a (1 - q^2)`` and ``c = 1 + q^2`` of the free rail's waves:
+    ``G_hat = sum_j b_j / (c_j - q_j u)`` with ``u = z + 1/z``."""
     q = w.q
     b, c = w.a * (1 - q**2), 1 + q**2
     return q, b, c
 
 
-def floquet_roots(w: RailWaves, derivative: bool = True) -> FloquetRoots:
-    """The roots inside the unit circle of ``1 + K_s G_hat(z) = 0`` (and ``G_hat'`` at them,
-    unless ``derivative`` is False: ``dG`` is then None)."""
-    q, b, c = _u_coefficients(w)
+def floquet_quadratic(w: RailWaves):
+    """``(A, B, C)``: ``1 + K_s G_hat = (A u^2 + B u + C) / ((c_1 - q_1 u)(c_2 - q_2 u))``,
+    every coefficient bounded (``|q| <= 1``)."""
+    q, b, c = u_coefficients(w)
     Ks = w.K_s
     A = q[0] * q[1]
     B = -(c[0] * q[1] + c[1] * q[0]) - Ks * (b[0] * q[1] + b[1] * q[0])
     C = c[0] * c[1] + Ks * (b[0] * c[1] + b[1] * c[0])
+    return A, B, C
+
+
+def floquet_roots(w: RailWaves, derivative: bool = True) -> FloquetRoots:
+    """The roots inside the unit circle of ``1 + K_s G_hat(z) = 0`` (and ``G_hat'`` at them,
+    unless ``derivative`` is False: ``dG`` is then None)."""
+    A, B, C = floquet_quadratic(w)
     disc = np.sqrt(B * B - 4 * A * C)
     t = -(B + np.where(np.real(np.conj(B) * disc) >= 0, disc, -disc)) / 2
     u = np.stack([t / A, C / t])
@@ -59,6 +68,7 @@ def floquet_roots(w: RailWaves, derivative: bool = True) -> FloquetRoots:
     r = 1 / big
     if not derivative:
         return FloquetRoots(r=r, dG=None)
+    q, b, c = u_coefficients(w)
     uu = r + 1 / r
     dG = np.sum((b * q)[:, None] / (c[:, None] - q[:, None] * uu[None]) ** 2, axis=0)
     return FloquetRoots(r=r, dG=dG * (1 - 1 / r**2))
