@@ -301,7 +301,8 @@ def moving_harmonics(module: ModuleType, params: Mapping[str, float], Omega: np.
         pending = pending[more & ~hopeless]
     met = error <= epsrel * np.abs(total).max(axis=0)
     sure = np.flatnonzero(clean & met)
-    clean[sure] = _complete(module, params, Omega[sure], v, found[sure], d)
+    used = int(poles.max(initial=2))           # the columns any frequency filled
+    clean[sure] = _complete(module, params, Omega[sure], v, found[sure, :used], d)
     # where a sequence jumped over a pole, or a start went astray: every zone afresh
     retry = np.flatnonzero(~clean & reachable)
     zones = max(ZONES, int(np.max((poles[retry] - 2) // 4, initial=0)))
