@@ -22,7 +22,7 @@ the zone sees).  They are followed zone by zone outwards from zone 0, each by Ne
 on ``k = K(k)`` (the at-rest Floquet root at ``Omega - v k``, which lies above the axis by
 construction) from the straight continuation of its sequence.  ``h~'`` comes from the
 Floquet quadratic: ``h~ = P~ / D~`` exactly, with ``P~ = A u^2 + B u + C`` (``u = 2 cos k d``;
-the coefficients of :func:`~fourtrack.runtime.sleepers.rest.floquet_roots`, bounded) and
+the bounded coefficients of :func:`~fourtrack.runtime.sleepers.rest.floquet_quadratic`) and
 ``D~ = b_1 (c_2 - q_2 u) + b_2 (c_1 - q_1 u)``, so at a pole ``h~' = P~' / D~``, ``P~'`` by the
 chain rule with the coefficients' ``omega``-derivatives by central differences at two steps
 (Richardson's value; their gap, the error, is added).  Where that is not clean (the free rail
