@@ -113,9 +113,7 @@ def irregularity_harmonics(track: SleeperTrack, train: Train, v: float, frequenc
     track._check_speed(where, v)
     d, l = track.spacing, train.wheel_positions
     m, n, nq = l.size, f.size, 2 * Q + 1
-    sep = np.round(l[None, :] - l[:, None], 9)             # xi_ij = l_j - l_i
-    offsets, pairs = np.unique(sep, return_inverse=True)
-    pairs = pairs.reshape(m, m)
+    offsets, pairs = _offsets(train)
     # the systems are assembled and solved a chunk of input frequencies at a time: A and the
     # system take (nq m)^2 complex numbers a frequency each (ICE 3: 1.3 MB)
     chunk = max(1, int(2 ** 26 // (16 * 3 * (nq * m) ** 2)))
@@ -125,7 +123,7 @@ def irregularity_harmonics(track: SleeperTrack, train: Train, v: float, frequenc
                     + 16.0 * 3 * chunk * (nq * m) ** 2,
                     {"input frequencies": str(n), "sidebands": str(Q), "wheels": str(m)},
                     "give fewer input frequencies, fewer sidebands or fewer vehicles")
-    resources.check_time("the sleepers' random-profile harmonics", _seconds(n, Q, train),
+    resources.check_time("the sleepers' random-profile harmonics", _seconds(n, Q, offsets.size),
                          {"input frequencies": str(n), "sidebands": str(Q),
                           "wheel offsets": str(offsets.size)},
                          "give fewer input frequencies, fewer sidebands or fewer vehicles")
@@ -185,8 +183,9 @@ def sleeper_stationary_response(track: SleeperTrack, train: Train, v: float,
     spectrum._check_band(*band)
     fd, Q = v / track.spacing, int(harmonics)
     resources.check_time("the sleepers' random-profile harmonics", _seconds(
-        TYPICAL_POINTS, Q, train), {"input frequencies": f"about {TYPICAL_POINTS} (measured)",
-                                    "wheels": str(train.n_wheels)},
+        TYPICAL_POINTS, Q, _offsets(train)[0].size),
+                         {"input frequencies": f"about {TYPICAL_POINTS} (measured)",
+                          "wheels": str(train.n_wheels)},
                          "give a narrower band, fewer sidebands or fewer vehicles")
 
     def density(H):
@@ -294,11 +293,16 @@ def _log_trapezoid(y: np.ndarray, g: np.ndarray) -> np.ndarray:
     return np.trapezoid(y * g[:, None], np.log(g), axis=0)
 
 
-def _seconds(points: int, Q: int, train: Train) -> float:
+def _offsets(train: Train) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct wheel offsets ``xi_ij = l_j - l_i`` (m) and ``pairs[i, j]``, their index."""
+    l = train.wheel_positions
+    offsets, pairs = np.unique(np.round(l[None, :] - l[:, None], 9), return_inverse=True)
+    return offsets, pairs.reshape(l.size, l.size)
+
+
+def _seconds(points: int, Q: int, offsets: int) -> float:
     """Rough time (s) of ``points`` input frequencies (``SECONDS_PER_INPUT``, scaled by the
     sidebands and by the wheel offsets like the impulse responses')."""
-    l = train.wheel_positions
-    offsets = np.unique(np.round(l[None, :] - l[:, None], 9)).size
     return SECONDS_PER_INPUT * points * ((2 * Q + 1) / 9) * max(1.0, offsets / 3) ** OFFSET_EXPONENT
 
 
