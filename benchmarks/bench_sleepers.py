@@ -3,9 +3,9 @@ sleeper and at mid-span (4096 frequencies, exact residues) beside a finite-eleme
 240 bays at the same accuracy (Richardson of 48 and 96 elements a bay, timed on 8
 frequencies and scaled to 4096); the moving harmonic load with its Floquet harmonics
 ``n = -2 .. 2`` (4096 frequencies, one speed, the default tolerance 1e-6; residues beside the
-quadrature alone); the deflection
-under a moving constant load at 32 positions across a bay with its profile
-(``fourtrack moving-load``'s work for one speed); the steady sleeper-passing forces; a bogie
+quadrature alone and the time-domain finite-element rail); the deflection under a moving
+constant load at 32 positions across a bay with its profile (``fourtrack moving-load``'s work
+for one speed, beside the finite-element rail); the steady sleeper-passing forces; a bogie
 over a rail dip on the sleepers in time, beside the finite-element rail; the bay-averaged
 PSDs over a random profile."""
 
@@ -93,6 +93,37 @@ class Moving:
         from fourtrack.study.sleepers import moving_load_json
 
         moving_load_json(self.track, [30.0], 32)
+
+
+class MovingFiniteElement:
+    """``track_baseline_*``: the moving loads on the time-domain finite-element rail of
+    ``tests/fe_rail.py`` at the tests' settings (120 bays, 24 elements a bay, Newmark at 32
+    steps an element, 20 bays run): the harmonic load at 410 Hz and 30 m/s, one frequency
+    (its ``W_0`` within 6e-3, the sidebands within 2e-4 of ``W_0``), scaled to 4096; the
+    constant load at 30 m/s (24 positions a bay under the load, within 1.5e-4; no profile)."""
+
+    number, repeat, timeout = 1, 1, 900
+    unit = "seconds"
+
+    def setup(self):
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+        from fe_rail import MovingFiniteRail
+
+        self.fe = MovingFiniteRail(_track().params, n_bays=60, per_bay=24)
+
+    def track_baseline_finite_element_moving_harmonic_one_frequency_scaled_to_4096(self):
+        import time
+
+        t = time.perf_counter()
+        self.fe.moving_harmonic_load(30.0, 410.0, 20)
+        return (time.perf_counter() - t) * N_FREQ
+
+    def track_baseline_finite_element_moving_constant_load_one_speed(self):
+        import time
+
+        t = time.perf_counter()
+        self.fe.moving_constant_load(30.0, -6.0, 20)
+        return time.perf_counter() - t
 
 
 class Passing:

@@ -31,6 +31,13 @@ PAIRS = [
     ("bench_sleepers.Moving.time_fourtrack_moving_harmonics_4096_at_30_m_s",
      "bench_sleepers.Moving.time_baseline_quadrature_moving_harmonics_4096_at_30_m_s", 1.0,
      "the wavenumber quadrature alone, the same tolerance"),
+    ("bench_sleepers.Moving.time_fourtrack_moving_harmonics_4096_at_30_m_s",
+     "bench_sleepers.MovingFiniteElement."
+     "track_baseline_finite_element_moving_harmonic_one_frequency_scaled_to_4096", 1.0,
+     "the time-domain finite-element rail, one frequency scaled to 4096 (W_0 within 6e-3)"),
+    ("bench_sleepers.Moving.time_fourtrack_moving_load_32_positions_and_profile_one_speed",
+     "bench_sleepers.MovingFiniteElement.track_baseline_finite_element_moving_constant_load_one_speed",
+     1.0, "the time-domain finite-element rail, the positions under the load only (1.5e-4)"),
     ("bench_receptance.Receptance.time_fourtrack_residues",
      "bench_receptance.Receptance.time_baseline_eigvals", 1.0, ""),
     ("bench_receptance.Receptance.time_fourtrack_residues",
