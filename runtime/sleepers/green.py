@@ -117,11 +117,14 @@ class RailWaves:
         q, z = self.q, np.exp(1j * k * self.d)
         return np.sum(self.a * (phi(u, 0.0, q / z) + phi(u2, 1.0, q * z)), axis=0)
 
-    def lattice_regular(self, k: np.ndarray, x: float) -> np.ndarray:
-        """``sum_m G(x + m d) exp(-i k m d) - H exp(i k x) / d`` (m/N), any ``x`` (m)."""
-        t = x / self.d - np.floor(x / self.d)
+    def lattice_regular(self, k: np.ndarray, ts) -> list[np.ndarray]:
+        """``exp(-i k x) (sum_m G(x + m d) exp(-i k m d) - H exp(i k x) / d)`` (m/N) for
+        each place ``t = x / d - floor(x / d)`` in ``ts`` (``0 <= t < 1``): it depends on
+        ``x`` only through ``t``; the phase ``exp(i k x)`` is left to the caller."""
         u, u2 = (self.beta + 1j * k) * self.d, (self.beta - 1j * k) * self.d
-        return np.exp(1j * k * x) * np.sum(self.a * (phi(u, t) + phi(u2, 1.0 - t)), axis=0)
+        E, E2 = np.exp(-u), np.exp(-u2)
+        return [np.sum(self.a * (phi(u, t, E) + phi(u2, 1.0 - t, E2)), axis=0)
+                for t in map(float, ts)]
 
     def lattice_hat(self, z: np.ndarray) -> np.ndarray:
         """``G_hat(z) = sum_n G(n d) z^-n`` (m/N)."""

@@ -44,6 +44,9 @@ from fourtrack.runtime.sleepers.quadrature import integrate_oscillating, integra
 EPSREL = 1e-6
 #: The oscillating part of a deflection is integrated over this many Brillouin zones a side.
 K_TAIL_BAYS = 400
+#: The share of the tolerance given to each of a deflection's two truncated integrals: with
+#: the harmonics' half, their errors (the shell's twice) fill the tolerance.
+TAIL_SHARE = 1 / 6
 #: Relative accuracy of the point receptance that sets :func:`harmonic_transfer`'s tolerance.
 SCALE_EPSREL = 1e-2
 
@@ -90,14 +93,19 @@ def _integrands(module, params, Omega, v, k, x0s, sidebands, xis, relative=False
             Hn = rail_receptance(N, D, k + 2 * np.pi * n / d)
             out[..., j] = (-np.exp(2j * np.pi * n * x0s[0] / d) / (2 * np.pi * d)
                            * Ks * H * inverse * Hn)
+    if not (x0s and xis):
+        return out
+    # the point x = x0 + xi: the reactions' lattice sum is exp(i k x) L_t(k), L_t depending
+    # only on where x falls in its bay, t: one L_t per distinct t and one phase per xi, not
+    # one lattice sum per (x0, xi) (a profile's 122 points fall on 6 places in a bay)
+    x = np.add.outer(np.asarray(x0s, dtype=float), np.asarray(xis, dtype=float)).ravel()
+    ts, which = np.unique(x / d - np.floor(x / d), return_inverse=True)
+    W0 = H * regular * inverse / (2 * np.pi)
+    g = [(H * regular - Ks * H * L) * inverse / (2 * np.pi) for L in w.lattice_regular(k, ts)]
+    phases = {xi: np.exp(1j * k * xi) for xi in set(xis)}
     j = len(sidebands)
-    for x0 in x0s:
-        for xi in xis:
-            phase = np.exp(1j * k * xi) - (1 if relative else 0)
-            lat = w.lattice_regular(k, x0 + xi)
-            out[..., j] = (H * phase * regular - Ks * H * np.exp(-1j * k * x0) * lat) \
-                * inverse / (2 * np.pi)
-            j += 1
+    for c, xi in enumerate(xi for _ in x0s for xi in xis):
+        out[..., j + c] = phases[xi] * g[which[c]] - (W0 if relative else 0)
     return out
 
 
@@ -133,23 +141,35 @@ def moving_response(module: ModuleType, params: Mapping[str, float], Omega: np.n
     error, panels, converged = out.error, out.panels.copy(), out.converged
     if positions:
         k_max = K_TAIL_BAYS * 2 * np.pi / d
+        inner_max = k_max / 2
 
         def oscillating(index, k):
-            return _integrands(module, params, Omega[index], v, k, x0s, (), xis, relative=True)
+            # integrand 2 i: frequency i on |k| <= K / 2; 2 i + 1: on K / 2 < |k| <= K.  The
+            # panels start a zone wide, so each lies in one of the two; the other's are zero
+            f = np.zeros(k.shape + (len(positions),), dtype=complex)
+            inside = np.abs(k[:, k.shape[1] // 2]) <= inner_max
+            rows = np.flatnonzero(inside == (index % 2 == 0))
+            if rows.size:
+                f[rows] = _integrands(module, params, Omega[index[rows] // 2], v, k[rows], x0s,
+                                      (), xis, relative=True)
+            return f
 
         tol = epsrel * np.max(np.abs(out.values), axis=1)
-        full, half = (integrate_real_line(oscillating, Omega.size, 2 * np.pi / d, epsrel=epsrel,
-                                          start=2 * n, max_pairs=pairs, k_max=k_max * n / K_TAIL_BAYS)
-                      for n in (K_TAIL_BAYS, K_TAIL_BAYS // 2))
-        # the cut-off leaves -A / K (the non-oscillating 1/k^2 part of the tails): removed by
-        # Richardson's extrapolation from K and K / 2; its size is kept as the error
-        correction = full.values - half.values
-        tail = np.max(np.abs(correction), axis=1)
+        # the differences are small beside W_0 (3 % across a bay): their tolerance is the
+        # outputs', W_0's scale, not their own
+        parts = integrate_real_line(oscillating, 2 * Omega.size, 2 * np.pi / d, epsrel=0.0,
+                                    epsabs=np.repeat(TAIL_SHARE * tol, 2),
+                                    start=2 * K_TAIL_BAYS, max_pairs=pairs, k_max=k_max)
+        inner, shell = parts.values[0::2], parts.values[1::2]
+        # the cut-off at K leaves -A / K (the non-oscillating 1/k^2 part of the tails):
+        # removed by Richardson's extrapolation from K and K / 2, inner + 2 shell; the
+        # correction's size (the shell) is kept as the error
+        tail = np.max(np.abs(shell), axis=1)
         W0 = out.values[:, heads.index(0)]
-        values += [W0 + full.values[:, j] + correction[:, j] for j in range(len(positions))]
-        error = error + 2 * full.error + half.error + tail
-        panels += full.panels + half.panels
-        converged = converged & full.converged & half.converged & (tail <= tol)
+        values += [W0 + inner[:, j] + 2 * shell[:, j] for j in range(len(positions))]
+        error = error + parts.error[0::2] + 2 * parts.error[1::2] + tail
+        panels += parts.panels[0::2] + parts.panels[1::2]
+        converged = converged & parts.converged[0::2] & parts.converged[1::2] & (error <= tol)
     return MovingResponse(values=np.stack(values, axis=-1) if values else
                           np.zeros((Omega.size, 0), complex), error=error, panels=panels,
                           converged=converged)
