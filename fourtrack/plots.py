@@ -225,8 +225,13 @@ def sleeper_passing_figure(result: dict, path: Path) -> Path:
     fig, (ax_t, ax_f) = plt.subplots(2, 1, figsize=(7.5, 6.5), constrained_layout=True)
     d = result["sleeper_spacing_m"]
     t = np.asarray(result["time_s"][0])
-    for i, row in enumerate(result["contact_force_n"][0]):
-        ax_t.plot(t * result["speed_m_s"][0] / d, 1e-3 * np.asarray(row), label=f"wheel {i + 1}")
+    rows = result["contact_force_n"][0]
+    many = len(rows) > 8            # a whole train: the leading wheel named, the rest in grey
+    for i, row in enumerate(rows):
+        style = ({"color": "0.6", "lw": 0.6, "zorder": 1} if many and i else {})
+        label = (f"wheel {i + 1}" if not many else "wheel 1 (leading)" if i == 0
+                 else f"wheels 2 - {len(rows)}" if i == 1 else None)
+        ax_t.plot(t * result["speed_m_s"][0] / d, 1e-3 * np.asarray(row), label=label, **style)
     ax_t.set_xlabel("leading wheel's position past a sleeper (bays)")
     ax_t.set_ylabel("contact force (kN)")
     ax_t.set_title(f"steady passage over sleepers, v = {result['speed_m_s'][0]:g} m/s, "

@@ -254,3 +254,25 @@ def test_command_contract(tmp_path):
                   "--vehicle", "bogie_5dof_hertz", "--vehicle-parameters",
                   "bogie_5dof_hertz_paper", "--speeds", "80")
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
+
+
+@pytest.mark.parametrize("wheels, entries", [(4, 4), (32, 2)])
+def test_the_figure_names_every_wheel_of_a_bogie_and_only_the_leading_one_of_a_train(
+        tmp_path, monkeypatch, wheels, entries):
+    # 32 legend entries squeezed the force axes to a sliver: a train shows wheel 1 and the
+    # rest in grey under one entry
+    from fourtrack import plots
+
+    kept = []
+    monkeypatch.setattr(plots, "save", lambda fig, path, tight=False: kept.append(fig) or path)
+    t = np.linspace(0.0, 0.6 / 80.0, 16)
+    f = [[133.3, 266.7]]
+    result = {"sleeper_spacing_m": 0.6, "time_s": [t.tolist()], "speed_m_s": [80.0],
+              "contact_force_n": [[(7e4 + 1e3 * np.sin(2e3 * t + i)).tolist()
+                                   for i in range(wheels)]],
+              "frequency_hz": f, "force_harmonic_real_n": [[[3e3, 1e3]]],
+              "force_harmonic_imag_n": [[[0.0, 0.0]]], "track_model": "rail_on_sleepers"}
+    plots.sleeper_passing_figure(result, tmp_path / "f.png")
+    ax = kept[0].axes[0]
+    assert len(ax.lines) == wheels
+    assert len(ax.get_legend().get_texts()) == entries
