@@ -256,11 +256,27 @@ def test_moving_constant_load_tends_to_the_static_deflection_along_the_bay():
     static = np.array([TRACK.receptance(2 * np.pi * 1e-3, xi)[0] for xi in x]).real
     out = TRACK.moving_load(0.05, x)
     np.testing.assert_allclose(out.values[0].real, static, rtol=3e-6)
-    assert out.error[0] < 1e-4 * static[0]  # what it reports (Richardson's correction)
+    assert out.error[0] < 1e-4 * static[0]  # what it reports
     assert np.all(np.abs(out.values[0].imag) < 1e-9 * np.abs(static))  # a real deflection
     # mid-span yields more than over a sleeper, by about 1.5 %
     assert 1.005 < static[2] / static[0] < 1.03
 
+
+def test_moving_constant_load_error_estimate_against_the_integral_to_four_times_the_zones(
+        monkeypatch):
+    # the second method: the same integral cut at 1600 zones instead of 400, at 1e-8; the
+    # default's error estimate (Richardson's change one level down, twice) must cover the
+    # difference and not be far above it (measured 23x at 30 m/s, 13x at 80; the former
+    # estimate, the correction's own size, was 80-90x)
+    import fourtrack.runtime.sleepers.moving as moving
+
+    xis = (0.0, 0.1, -0.1, 1.0, -3.0)
+    out = [TRACK.moving_load(30.0, (0.0, 0.15), xis=xis)]
+    monkeypatch.setattr(moving, "K_TAIL_BAYS", 1600)
+    ref = TRACK.moving_load(30.0, (0.0, 0.15), xis=xis, epsrel=1e-8)
+    true = np.max(np.abs(out[0].values - ref.values))
+    assert true + ref.error[0] < out[0].error[0] < 50 * true
+    assert ref.error[0] < 0.1 * out[0].error[0]
 
 @pytest.fixture(scope="module")
 def moving_rail():

@@ -44,9 +44,13 @@ from fourtrack.runtime.sleepers.quadrature import integrate_oscillating, integra
 EPSREL = 1e-6
 #: The oscillating part of a deflection is integrated over this many Brillouin zones a side.
 K_TAIL_BAYS = 400
-#: The share of the tolerance given to each of a deflection's two truncated integrals: with
-#: the harmonics' half, their errors (the shell's twice) fill the tolerance.
-TAIL_SHARE = 1 / 6
+#: The share of the tolerance given to each of a deflection's three truncated integrals: with
+#: the harmonics' half, their errors (the outermost one's twice) fill the tolerance.
+TAIL_SHARE = 1 / 8
+#: The change between the two Richardson values is multiplied by this to estimate the error
+#: left in the finer one (column by column the change alone was 0.8-6x the true error; the
+#: estimate, the worst column's, 13-23x: ``tests/test_sleepers.py``).
+TAIL_SAFETY = 2.0
 #: Relative accuracy of the point receptance that sets :func:`harmonic_transfer`'s tolerance.
 SCALE_EPSREL = 1e-2
 
@@ -119,9 +123,13 @@ def moving_response(module: ModuleType, params: Mapping[str, float], Omega: np.n
     The harmonics are integrated over the whole real line (their integrands are smooth and
     decay like ``1/k^2``).  A deflection is ``W_0`` plus the integral of its difference to
     the ``W_0`` integrand, which oscillates like ``exp(i k d)`` with a ``1/k^2`` envelope:
-    that one is integrated on ``|k| <= K = K_TAIL_BAYS 2 pi / d`` and on ``|k| <= K / 2`` in
-    ``k``, and the two are extrapolated to ``K -> infinity`` assuming the cut tails behave
-    like ``A / K`` (Richardson); the extrapolation's size is added to the error.
+    that one is integrated on ``|k| <= K = K_TAIL_BAYS 2 pi / d``, ``K / 2`` and ``K / 4`` in
+    ``k`` (nested: one integral, three parts), and extrapolated to ``K -> infinity``
+    assuming the cut tails behave like ``A / K`` (Richardson, from ``K`` and ``K / 2``); the
+    error estimate adds twice the change from the extrapolation one level down (``K / 2``
+    and ``K / 4``).  It is an estimate, not a bound: the tails also oscillate like
+    ``exp(i K x) / K^2``, slowly where ``xi`` is small (the worst columns, ``|xi| = 0.1`` m
+    of a profile: a few 1e-6 of ``W_0`` estimated, 2e-7 true, at 30 and 80 m/s).
     """
     Omega = np.atleast_1d(np.asarray(Omega, dtype=float))
     d = float(params[module.SPACING])
@@ -141,35 +149,36 @@ def moving_response(module: ModuleType, params: Mapping[str, float], Omega: np.n
     error, panels, converged = out.error, out.panels.copy(), out.converged
     if positions:
         k_max = K_TAIL_BAYS * 2 * np.pi / d
-        inner_max = k_max / 2
 
         def oscillating(index, k):
-            # integrand 2 i: frequency i on |k| <= K / 2; 2 i + 1: on K / 2 < |k| <= K.  The
-            # panels start a zone wide, so each lies in one of the two; the other's are zero
+            # integrand 3 i + r: frequency i on the r-th of |k| <= K / 4, K / 4 < |k| <= K / 2
+            # and K / 2 < |k| <= K.  The panels start a zone wide, so each lies in one of
+            # them; the others' are zero
             f = np.zeros(k.shape + (len(positions),), dtype=complex)
-            inside = np.abs(k[:, k.shape[1] // 2]) <= inner_max
-            rows = np.flatnonzero(inside == (index % 2 == 0))
+            region = np.searchsorted([k_max / 4, k_max / 2], np.abs(k[:, k.shape[1] // 2]))
+            rows = np.flatnonzero(region == index % 3)
             if rows.size:
-                f[rows] = _integrands(module, params, Omega[index[rows] // 2], v, k[rows], x0s,
+                f[rows] = _integrands(module, params, Omega[index[rows] // 3], v, k[rows], x0s,
                                       (), xis, relative=True)
             return f
 
         tol = epsrel * np.max(np.abs(out.values), axis=1)
         # the differences are small beside W_0 (3 % across a bay): their tolerance is the
         # outputs', W_0's scale, not their own
-        parts = integrate_real_line(oscillating, 2 * Omega.size, 2 * np.pi / d, epsrel=0.0,
-                                    epsabs=np.repeat(TAIL_SHARE * tol, 2),
+        parts = integrate_real_line(oscillating, 3 * Omega.size, 2 * np.pi / d, epsrel=0.0,
+                                    epsabs=np.repeat(TAIL_SHARE * tol, 3),
                                     start=2 * K_TAIL_BAYS, max_pairs=pairs, k_max=k_max)
-        inner, shell = parts.values[0::2], parts.values[1::2]
-        # the cut-off at K leaves -A / K (the non-oscillating 1/k^2 part of the tails):
-        # removed by Richardson's extrapolation from K and K / 2, inner + 2 shell; the
-        # correction's size (the shell) is kept as the error
-        tail = np.max(np.abs(shell), axis=1)
+        a, b, c = (parts.values[r::3] for r in range(3))
+        # the cut-off at K leaves -A / K (the non-oscillating 1/k^2 part of the tails) and
+        # oscillating terms ~ 1/K^2: Richardson from K and K / 2, R(K) = a + b + 2 c, removes
+        # the first; its change from R(K / 2) = a + 2 b, twice, estimates what is left
+        tail = TAIL_SAFETY * np.max(np.abs(2 * c - b), axis=1)
         W0 = out.values[:, heads.index(0)]
-        values += [W0 + inner[:, j] + 2 * shell[:, j] for j in range(len(positions))]
-        error = error + parts.error[0::2] + 2 * parts.error[1::2] + tail
-        panels += parts.panels[0::2] + parts.panels[1::2]
-        converged = converged & parts.converged[0::2] & parts.converged[1::2] & (error <= tol)
+        values += [W0 + a[:, j] + b[:, j] + 2 * c[:, j] for j in range(len(positions))]
+        error = error + parts.error[0::3] + parts.error[1::3] + 2 * parts.error[2::3] + tail
+        panels += parts.panels[0::3] + parts.panels[1::3] + parts.panels[2::3]
+        converged = (converged & parts.converged[0::3] & parts.converged[1::3]
+                     & parts.converged[2::3] & (error <= tol))
     return MovingResponse(values=np.stack(values, axis=-1) if values else
                           np.zeros((Omega.size, 0), complex), error=error, panels=panels,
                           converged=converged)
