@@ -9,7 +9,7 @@ the box (for the argument principle's count), and the count itself with a pole t
 import numpy as np
 import pytest
 
-from fourtrack.runtime.sleepers import pole_count, residues
+from fourtrack.runtime.sleepers import pole_count
 from fourtrack.runtime.sleepers.track import SleeperTrack
 
 TRACK = SleeperTrack.from_catalog("rail_on_sleepers", "rail_on_sleepers_uic60")
@@ -31,9 +31,10 @@ def test_residues_against_the_quadrature(v):
     # measured: 1e-7 .. 4e-7 of the largest harmonic; the bound about 4x the true error
     assert np.max(true[by_residues] / scale[by_residues]) < 1e-6
     assert np.all(true[by_residues] <= out.error[by_residues] + 1e-9 * scale[by_residues])
-    # the residues did the work (measured: 40, 40, 40, 40 and 39 of the 40 frequencies at
-    # -30, 5, 30, 80 and 120 m/s, with h~' from the Floquet quadratic; 39, 40, 39, 38 and
-    # 34 with the four-point circle alone; the rest by the quadrature)
+    # the residues did the work (measured: 40, 40, 40, 39 and 39 of the 40 frequencies at
+    # -30, 5, 30, 80 and 120 m/s, with h~' from the Floquet quadratic and sequences restarted
+    # where they land on a pole already found; 39, 40, 39, 38 and 34 with the four-point
+    # circle alone; the rest by the quadrature)
     assert np.count_nonzero(by_residues) >= 38
 
 
@@ -70,11 +71,11 @@ def test_a_missing_pole_is_caught():
     Omega = 2 * np.pi * np.array([300.0, 1200.0, 4000.0])
     v, zones = 30.0, 6
     line = ZONE * (np.arange(-zones, zones + 1)[:, None] + np.array([-1, 1]) / 4)
-    kappa = residues._at_rest(TRACK.module, TRACK.params, Omega[:, None, None] - v * line + 0j,
+    kappa = pole_count.at_rest_roots(TRACK.module, TRACK.params, Omega[:, None, None] - v * line + 0j,
                               Omega, D)
     seeds = np.moveaxis(kappa + np.round((line - kappa.real) / ZONE) * ZONE, 0, -1)
     seeds = seeds.reshape(Omega.size, -1)
-    k, settled = residues._settle(TRACK.module, TRACK.params,
+    k, settled = pole_count.settle(TRACK.module, TRACK.params,
                                   np.broadcast_to(Omega[:, None], seeds.shape), v, seeds, D)
     assert settled.all()
     rows = []
@@ -86,7 +87,7 @@ def test_a_missing_pole_is_caught():
         rows.append(unique)
     width = max(len(r) for r in rows)
     found = np.array([r + [np.nan] * (width - len(r)) for r in rows], dtype=complex)
-    complete = residues._complete(TRACK.module, TRACK.params, Omega, v, found, D)
+    complete = pole_count.all_found(TRACK.module, TRACK.params, Omega, v, found, D)
     assert complete.all()
     # a pole near the middle of each box taken away, and one counted twice
     for j in range(Omega.size):
@@ -96,7 +97,7 @@ def test_a_missing_pole_is_caught():
         twice = found.copy()
         twice[j, middle + 1] = found[j, middle]
         for broken in (less, twice):
-            out = residues._complete(TRACK.module, TRACK.params, Omega, v, broken, D)
+            out = pole_count.all_found(TRACK.module, TRACK.params, Omega, v, broken, D)
             assert not out[j] and out[np.arange(Omega.size) != j].all()
 
 

@@ -23,7 +23,10 @@ above the axis (for ``v > 0``: ``K_s``'s poles lie below).  The number of its ze
   winds as ``u^2`` does (Rouche).
 
 The count is what makes the residue sum trustworthy: every pole found is a zero, and when
-their number in the box equals the count no zero is missing.
+their number in the box equals the count no zero is missing (:func:`all_found`).  The poles
+themselves are found here too: :func:`settle` (Newton's method on the fixed-point map of the
+at-rest roots, :func:`at_rest_roots`) and :func:`reseed` (a sequence restarted where it
+landed on a pole already found).
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ from __future__ import annotations
 import numpy as np
 
 from fourtrack.runtime.sleepers.green import off_rest, rail_waves
+from fourtrack.runtime.sleepers.rest import propagation_constants
 
 #: Height of the box's top, in zones: ``exp(Y d)`` must dwarf ``sigma`` there.
 TOP = 6.0
@@ -40,6 +44,10 @@ SIDE_POINTS = 48
 GRID_PER_ZONE = 64
 #: The most points of that grid (slow loads over a wide band: coarser, their paths are short).
 MAX_GRID = 400_000
+#: Newton steps allowed; a pole has settled when a step is below ``SETTLED`` of a zone (the
+#: error left is then of the order of its square).
+NEWTON_STEPS = 12
+SETTLED = 1e-8
 
 
 def sigmas(module, params, omega):
@@ -166,9 +174,111 @@ def count_zeros(module, params, Omega: np.ndarray, v: float, a: np.ndarray, b: n
     return np.round(np.nan_to_num(count)).astype(int), sure
 
 
+def all_found(module, params, Omega: np.ndarray, v: float, found: np.ndarray,
+              d: float) -> np.ndarray:
+    """Per frequency: whether the poles ``found`` (``(n, P)``, NaN-padded) are distinct and
+    are all the zeros in a box reaching from between the two leftmost to between the two
+    rightmost (:func:`count_zeros`)."""
+    zone = 2 * np.pi / d
+    if not Omega.size:
+        return np.zeros(0, dtype=bool)
+    order = np.argsort(found.real, axis=1)                # NaN last
+    k = np.take_along_axis(found, order, axis=1)
+    n_found = np.sum(np.isfinite(k.real), axis=1)
+    distinct = np.ones(Omega.size, dtype=bool)
+    for lag in (1, 2, 3):
+        distinct &= ~np.any(np.abs(k[:, lag:] - k[:, :-lag]) < 1e-7 * zone, axis=1)
+    x = k.real
+    rows = np.arange(Omega.size)[:, None]
+    # the box's sides in the widest of the gaps between the outermost five poles a side
+    left = x[:, :5]
+    gap = np.argmax(np.diff(left, axis=1), axis=1)
+    a = (left[rows[:, 0], gap] + left[rows[:, 0], gap + 1]) / 2
+    right = x[rows, np.maximum(n_found[:, None] - 5, 0) + np.arange(5)]
+    gap = np.argmax(np.diff(right, axis=1), axis=1)
+    b = (right[rows[:, 0], gap] + right[rows[:, 0], gap + 1]) / 2
+    inside = np.sum((x > a[:, None]) & (x < b[:, None]), axis=1)
+    lo, hi = float(np.min(Omega - v * b)), float(np.max(Omega - v * a))
+    step = max(v * zone / GRID_PER_ZONE, (hi - lo) / MAX_GRID)
+    crossings = Crossings(module, params, lo - step, hi + step, step)
+    count, sure = count_zeros(module, params, Omega, v, a, b, crossings)
+    return distinct & sure & (count == inside) & (n_found >= 6)
+
+
 def _P(module, params, Omega, v, k, d, crossings):
     """``P(k)`` at the loads' frequencies ``Omega``."""
     omega = off_rest(Omega - v * k, crossings.omega)
     u = 2 * np.cos(k * d)
     s1, s2 = sigmas(module, params, omega)
     return u * u - s1 * u + s2
+
+
+def _fixed_map(module, params, Omega, v, k, d):
+    """``K(k)``: the at-rest Floquet root, at the frequency ``Omega - v k``, nearest ``k`` (of
+    the two, in the copy of the Brillouin zone nearest ``k``).  Its fixed points are the
+    poles, and only those above the axis (``|r| < 1``): Newton's method on ``k - K(k)`` cannot
+    end on the mirror roots below it, as on ``h~`` it does near a band edge."""
+    zone = 2 * np.pi / d
+    kappa = at_rest_roots(module, params, Omega - v * k, Omega, d)
+    kappa = kappa + np.round((k.real - kappa.real) / zone) * zone
+    pick = np.argmin(np.abs(kappa - k), axis=0)
+    return np.take_along_axis(kappa, pick[None], axis=0)[0]
+
+
+def at_rest_roots(module, params, omega, Omega, d):
+    """The two at-rest Floquet wavenumbers (``Im > 0``) at ``omega``, shape ``(2, ...)``."""
+    omega = off_rest(omega, Omega)
+    return 1j * propagation_constants(rail_waves(module, params, omega))
+
+
+def settle(module, params, Om, v, k, d):
+    """Newton's method on ``F(k) = k - K(k)`` from ``k`` (any shape), ``F'`` by a forward
+    difference: the poles and whether each settled (a step below ``SETTLED`` of a zone: the
+    step after it would be below ``SETTLED^2``)."""
+    zone = 2 * np.pi / d
+    k = np.array(k, dtype=complex)
+    active = np.ones(k.shape, dtype=bool)
+    eps = 1e-7 * zone
+    with np.errstate(all="ignore"):
+        for _ in range(NEWTON_STEPS):
+            ka, Oa = k[active], Om[active]
+            f0 = ka - _fixed_map(module, params, Oa, v, ka, d)
+            f1 = ka + eps - _fixed_map(module, params, Oa, v, ka + eps, d)
+            dk = f0 * eps / (f1 - f0)
+            k[active] = ka - dk
+            active[active] = ~(np.abs(dk) <= SETTLED * zone)
+            if not active.any():
+                break
+    return k, ~active & np.isfinite(k)
+
+
+def reseed(module, params, Om, v, guess, k, settled, found, d):
+    """Where a branch ended on a pole found just before (``found``, ``(p, P)``) or on the other
+    branch's (a wave changing its nature between zones: its straight continuation fell
+    nearer another pole), it starts again from the at-rest roots a quarter zone either side
+    of its guess and takes the settled pole nearest its guess that is none of those;
+    ``(side, branch, p)`` arrays."""
+    zone = 2 * np.pi / d
+    other = k[:, ::-1]
+    seen = np.nanmin(np.abs(k[..., None] - found[None, None]), axis=-1, initial=np.inf)
+    twin = (((np.abs(k - other) < 1e-7 * zone) & (np.abs(guess - k) > np.abs(guess[:, ::-1] - k)))
+            | (seen < 1e-7 * zone))
+    if not twin.any():
+        return k, settled
+    s, b, p = np.nonzero(twin)
+    g, Ot = guess[s, b, p], Om[s, b, p]
+    line = g.real[:, None] + zone * np.array([-0.25, 0.25])            # (t, 2)
+    kappa = at_rest_roots(module, params, Ot[:, None] - v * line + 0j, Ot[:, None], d)  # (2, t, 2)
+    seeds = kappa + np.round((line - kappa.real) / zone) * zone
+    seeds = np.moveaxis(seeds, 0, -1).reshape(g.size, 4)
+    cand, ok = settle(module, params, np.broadcast_to(Ot[:, None], seeds.shape), v, seeds, d)
+    taken = np.concatenate([other[s, b, p][:, None], found[p]], axis=1)   # (t, 1 + P)
+    ok &= np.nanmin(np.abs(cand[:, :, None] - taken[:, None]), axis=-1,
+                    initial=np.inf) >= 1e-7 * zone
+    dist = np.where(ok, np.abs(cand - g[:, None]), np.inf)
+    best = np.argmin(dist, axis=1)
+    hit = np.isfinite(dist[np.arange(g.size), best])
+    k, settled = k.copy(), settled.copy()
+    k[s[hit], b[hit], p[hit]] = cand[np.arange(g.size), best][hit]
+    settled[s[hit], b[hit], p[hit]] = True
+    return k, settled

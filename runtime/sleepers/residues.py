@@ -20,7 +20,10 @@ over the zeros ``k_p`` of ``h`` with ``Im k_p > 0``, the moving Floquet poles::
 a Brillouin zone on average (the track's two Floquet waves at the frequency ``Omega - v k``
 the zone sees).  They are followed zone by zone outwards from zone 0, each by Newton's method
 on ``k = K(k)`` (the at-rest Floquet root at ``Omega - v k``, which lies above the axis by
-construction) from the straight continuation of its sequence.  ``h~'`` comes from the
+construction) from the straight continuation of its sequence; a sequence that lands on a
+pole already found (where a wave changes its nature between zones, at higher speeds) starts
+again from the at-rest roots around its guess
+(:mod:`~fourtrack.runtime.sleepers.pole_count` finds and counts the poles).  ``h~'`` comes from the
 Floquet quadratic: ``h~ = P~ / D~`` exactly, with ``P~ = A u^2 + B u + C`` (``u = 2 cos k d``;
 the bounded coefficients of :func:`~fourtrack.runtime.sleepers.rest.floquet_quadratic`) and
 ``D~ = b_1 (c_2 - q_2 u) + b_2 (c_1 - q_1 u)``, so at a pole ``h~' = P~' / D~``, ``P~'`` by the
@@ -59,22 +62,14 @@ import numpy as np
 
 from fourtrack.runtime import resources
 from fourtrack.runtime.sleepers import pole_count
-from fourtrack.runtime.sleepers.green import off_rest, rail_receptance, rail_waves
+from fourtrack.runtime.sleepers.green import rail_receptance, rail_waves
 from fourtrack.runtime.sleepers.moving import EPSREL, MovingResponse, moving_response
-from fourtrack.runtime.sleepers.rest import (
-    floquet_quadratic,
-    propagation_constants,
-    u_coefficients,
-)
+from fourtrack.runtime.sleepers.rest import floquet_quadratic, u_coefficients
 
 #: Zones a side: at least ``ZONES`` before a tolerance is judged out of reach, at most
 #: ``MAX_ZONES``.
 ZONES = 8
 MAX_ZONES = 128
-#: Newton steps allowed; a pole has settled when a step is below ``SETTLED`` of a zone (the
-#: error left is then of the order of its square).
-NEWTON_STEPS = 12
-SETTLED = 1e-8
 #: Radius of the derivative's circle, in zones (2 pi / d).
 DELTA = 1e-6
 #: The largest relative spread of the derivative's two central pairs accepted (the circle's
@@ -105,45 +100,6 @@ def _h(module, params, Omega, v, k):
     w = rail_waves(module, params, Omega - v * k)
     G = w.lattice_hat_regular(k) + rail_receptance(w.N, w.D, k) / w.d
     return w.K_s + 1 / G, w
-
-
-def _fixed_map(module, params, Omega, v, k, d):
-    """``K(k)``: the at-rest Floquet root, at the frequency ``Omega - v k``, nearest ``k`` (of
-    the two, in the copy of the Brillouin zone nearest ``k``).  Its fixed points are the
-    poles, and only those above the axis (``|r| < 1``): Newton's method on ``k - K(k)`` cannot
-    end on the mirror roots below it, as on ``h~`` it does near a band edge."""
-    zone = 2 * np.pi / d
-    kappa = _at_rest(module, params, Omega - v * k, Omega, d)
-    kappa = kappa + np.round((k.real - kappa.real) / zone) * zone
-    pick = np.argmin(np.abs(kappa - k), axis=0)
-    return np.take_along_axis(kappa, pick[None], axis=0)[0]
-
-
-def _at_rest(module, params, omega, Omega, d):
-    """The two at-rest Floquet wavenumbers (``Im > 0``) at ``omega``, shape ``(2, ...)``."""
-    omega = off_rest(omega, Omega)
-    return 1j * propagation_constants(rail_waves(module, params, omega))
-
-
-def _settle(module, params, Om, v, k, d):
-    """Newton's method on ``F(k) = k - K(k)`` from ``k`` (any shape), ``F'`` by a forward
-    difference: the poles and whether each settled (a step below ``SETTLED`` of a zone: the
-    step after it would be below ``SETTLED^2``)."""
-    zone = 2 * np.pi / d
-    k = np.array(k, dtype=complex)
-    active = np.ones(k.shape, dtype=bool)
-    eps = 1e-7 * zone
-    with np.errstate(all="ignore"):
-        for _ in range(NEWTON_STEPS):
-            ka, Oa = k[active], Om[active]
-            f0 = ka - _fixed_map(module, params, Oa, v, ka, d)
-            f1 = ka + eps - _fixed_map(module, params, Oa, v, ka + eps, d)
-            dk = f0 * eps / (f1 - f0)
-            k[active] = ka - dk
-            active[active] = ~(np.abs(dk) <= SETTLED * zone)
-            if not active.any():
-                break
-    return k, ~active & np.isfinite(k)
 
 
 def _derivative(module, params, Om, v, k, delta):
@@ -253,7 +209,7 @@ def moving_harmonics(module: ModuleType, params: Mapping[str, float], Omega: np.
     cols = [heads.index(h) for h in sidebands]
     # zone 0: the two at-rest roots at Omega itself
     Om = np.broadcast_to(Omega, (2, n))
-    k0, clean = _settle(module, params, Om, v, _at_rest(module, params, Omega + 0j, Omega, d),
+    k0, clean = pole_count.settle(module, params, Om, v, pole_count.at_rest_roots(module, params, Omega + 0j, Omega, d),
                         d)
     terms, rel, ok = _terms(module, params, Om, v, k0, d, heads)
     clean &= ok
@@ -276,8 +232,11 @@ def moving_harmonics(module: ModuleType, params: Mapping[str, float], Omega: np.
         if not pending.size:
             break
         Op = np.broadcast_to(Omega[pending], (2, 2, pending.size))
-        k, settled = _settle(module, params, Op, v, 2 * last[..., pending] - prev[..., pending],
-                             d)
+        guess = 2 * last[..., pending] - prev[..., pending]
+        k, settled = pole_count.settle(module, params, Op, v, guess, d)
+        # the poles of the last four zones (every pending frequency has as many found)
+        recent = found[pending, max(0, poles[pending[0]] - 16):poles[pending[0]]]
+        k, settled = pole_count.reseed(module, params, Op, v, guess, k, settled, recent, d)
         terms, rel, ok = _terms(module, params, Op, v, k, d, heads)
         inexact[pending] += (np.abs(terms).max(axis=0) * rel).sum(axis=(0, 1))
         good = (ok & settled).all(axis=(0, 1))
@@ -302,7 +261,7 @@ def moving_harmonics(module: ModuleType, params: Mapping[str, float], Omega: np.
     met = error <= epsrel * np.abs(total).max(axis=0)
     sure = np.flatnonzero(clean & met)
     used = int(poles.max(initial=2))           # the columns any frequency filled
-    clean[sure] = _complete(module, params, Omega[sure], v, found[sure, :used], d)
+    clean[sure] = pole_count.all_found(module, params, Omega[sure], v, found[sure, :used], d)
     # where a sequence jumped over a pole, or a start went astray: every zone afresh
     retry = np.flatnonzero(~clean & reachable)
     zones = max(ZONES, int(np.max((poles[retry] - 2) // 4, initial=0)))
@@ -323,36 +282,6 @@ def moving_harmonics(module: ModuleType, params: Mapping[str, float], Omega: np.
                           poles=poles)
 
 
-def _complete(module, params, Omega, v, found, d) -> np.ndarray:
-    """Per frequency: whether the poles ``found`` (``(n, P)``, NaN-padded) are distinct and
-    are all the zeros in a box reaching from between the two leftmost to between the two
-    rightmost (:func:`~fourtrack.runtime.sleepers.pole_count.count_zeros`)."""
-    zone = 2 * np.pi / d
-    if not Omega.size:
-        return np.zeros(0, dtype=bool)
-    order = np.argsort(found.real, axis=1)                # NaN last
-    k = np.take_along_axis(found, order, axis=1)
-    n_found = np.sum(np.isfinite(k.real), axis=1)
-    distinct = np.ones(Omega.size, dtype=bool)
-    for lag in (1, 2, 3):
-        distinct &= ~np.any(np.abs(k[:, lag:] - k[:, :-lag]) < 1e-7 * zone, axis=1)
-    x = k.real
-    rows = np.arange(Omega.size)[:, None]
-    # the box's sides in the widest of the gaps between the outermost five poles a side
-    left = x[:, :5]
-    gap = np.argmax(np.diff(left, axis=1), axis=1)
-    a = (left[rows[:, 0], gap] + left[rows[:, 0], gap + 1]) / 2
-    right = x[rows, np.maximum(n_found[:, None] - 5, 0) + np.arange(5)]
-    gap = np.argmax(np.diff(right, axis=1), axis=1)
-    b = (right[rows[:, 0], gap] + right[rows[:, 0], gap + 1]) / 2
-    inside = np.sum((x > a[:, None]) & (x < b[:, None]), axis=1)
-    lo, hi = float(np.min(Omega - v * b)), float(np.max(Omega - v * a))
-    step = max(v * zone / pole_count.GRID_PER_ZONE, (hi - lo) / pole_count.MAX_GRID)
-    crossings = pole_count.Crossings(module, params, lo - step, hi + step, step)
-    count, sure = pole_count.count_zeros(module, params, Omega, v, a, b, crossings)
-    return distinct & sure & (count == inside) & (n_found >= 6)
-
-
 def _scan(module, params, Omega, v, zones, d, heads, phase, epsrel):
     """The harmonics from the poles of zones ``|m| <= zones`` found afresh: from both at-rest
     roots at two frequencies across each zone (those ``Omega - v k`` at ``k = (m + o)
@@ -363,11 +292,11 @@ def _scan(module, params, Omega, v, zones, d, heads, phase, epsrel):
     zone = 2 * np.pi / d
     n = Omega.size
     line = zone * (np.arange(-zones, zones + 1)[:, None] + np.array([-1, 1]) / 4)
-    kappa = _at_rest(module, params, Omega[:, None, None] - v * line + 0j, Omega, d)
+    kappa = pole_count.at_rest_roots(module, params, Omega[:, None, None] - v * line + 0j, Omega, d)
     seeds = kappa + np.round((line - kappa.real) / zone) * zone      # the copy on the line
     seeds = np.moveaxis(seeds, 0, -1).reshape(n, -1)
     Om = np.broadcast_to(Omega[:, None], seeds.shape)
-    k, settled = _settle(module, params, Om, v, seeds, d)
+    k, settled = pole_count.settle(module, params, Om, v, seeds, d)
     k = np.where(settled, k, np.nan)
     k = np.take_along_axis(k, np.argsort(k.real, axis=1), axis=1)
     for lag in (1, 2, 3):
@@ -392,5 +321,5 @@ def _scan(module, params, Omega, v, zones, d, heads, phase, epsrel):
     error = error + inexact
     clean = (ok | ~keep).all(axis=1) & (error <= epsrel * np.abs(total).max(axis=0))
     sure = np.flatnonzero(clean)
-    clean[sure] = _complete(module, params, Omega[sure], v, k[sure], d)
+    clean[sure] = pole_count.all_found(module, params, Omega[sure], v, k[sure], d)
     return total, error, keep.sum(axis=1), clean
