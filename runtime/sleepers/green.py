@@ -77,7 +77,7 @@ def phi(u: np.ndarray, t: float, exp_u: np.ndarray | None = None) -> np.ndarray:
     return out
 
 
-@functools.lru_cache(maxsize=64)
+@functools.lru_cache(maxsize=256)
 def _series(t: float) -> tuple[float, ...]:
     """``B_n(1 - t) / n!`` for ``n = TERMS .. 1`` (the series of :func:`phi`, highest first)."""
     return tuple(float(_bernoulli_poly(n, 1.0 - t) / _FACT[n]) for n in range(_TERMS, 0, -1))

@@ -42,7 +42,8 @@ from fourtrack.runtime.sleepers.quadrature import integrate_oscillating, integra
 
 #: Default relative tolerance of the wavenumber integral (of the largest output column).
 EPSREL = 1e-6
-#: The oscillating part of a deflection is integrated over this many Brillouin zones a side.
+#: The oscillating part of a deflection is integrated over this many Brillouin zones a side
+#: (a multiple of 4: its quarter and half are panel edges).
 K_TAIL_BAYS = 400
 #: The share of the tolerance given to each of a deflection's three truncated integrals: with
 #: the harmonics' half, their errors (the outermost one's twice) fill the tolerance.

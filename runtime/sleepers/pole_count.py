@@ -261,14 +261,15 @@ def reseed(module, params, Om, v, guess, k, settled, found, d):
     zone = 2 * np.pi / d
     other = k[:, ::-1]
     seen = np.nanmin(np.abs(k[..., None] - found[None, None]), axis=-1, initial=np.inf)
-    twin = (((np.abs(k - other) < 1e-7 * zone) & (np.abs(guess - k) > np.abs(guess[:, ::-1] - k)))
-            | (seen < 1e-7 * zone))
+    # on the other branch's pole: the one whose guess was farther from it starts again
+    farther = np.abs(guess - k) > np.abs(guess[:, ::-1] - k)
+    twin = ((np.abs(k - other) < 1e-7 * zone) & farther) | (seen < 1e-7 * zone)
     if not twin.any():
         return k, settled
     s, b, p = np.nonzero(twin)
     g, Ot = guess[s, b, p], Om[s, b, p]
     line = g.real[:, None] + zone * np.array([-0.25, 0.25])            # (t, 2)
-    kappa = at_rest_roots(module, params, Ot[:, None] - v * line + 0j, Ot[:, None], d)  # (2, t, 2)
+    kappa = at_rest_roots(module, params, Ot[:, None] - v * line + 0j, Ot[:, None], d)
     seeds = kappa + np.round((line - kappa.real) / zone) * zone
     seeds = np.moveaxis(seeds, 0, -1).reshape(g.size, 4)
     cand, ok = settle(module, params, np.broadcast_to(Ot[:, None], seeds.shape), v, seeds, d)

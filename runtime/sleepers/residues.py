@@ -22,9 +22,8 @@ the zone sees).  They are followed zone by zone outwards from zone 0, each by Ne
 on ``k = K(k)`` (the at-rest Floquet root at ``Omega - v k``, which lies above the axis by
 construction) from the straight continuation of its sequence; a sequence that lands on a
 pole already found (where a wave changes its nature between zones, at higher speeds) starts
-again from the at-rest roots around its guess
-(:mod:`~fourtrack.runtime.sleepers.pole_count` finds and counts the poles).  ``h~'`` comes from the
-Floquet quadratic: ``h~ = P~ / D~`` exactly, with ``P~ = A u^2 + B u + C`` (``u = 2 cos k d``;
+again from the at-rest roots around its guess (:mod:`~fourtrack.runtime.sleepers.pole_count`
+finds and counts the poles).  ``h~'`` comes from the Floquet quadratic: ``h~ = P~ / D~`` exactly, with ``P~ = A u^2 + B u + C`` (``u = 2 cos k d``;
 the bounded coefficients of :func:`~fourtrack.runtime.sleepers.rest.floquet_quadratic`) and
 ``D~ = b_1 (c_2 - q_2 u) + b_2 (c_1 - q_1 u)``, so at a pole ``h~' = P~' / D~``, ``P~'`` by the
 chain rule with the coefficients' ``omega``-derivatives by central differences at two steps
@@ -209,8 +208,8 @@ def moving_harmonics(module: ModuleType, params: Mapping[str, float], Omega: np.
     cols = [heads.index(h) for h in sidebands]
     # zone 0: the two at-rest roots at Omega itself
     Om = np.broadcast_to(Omega, (2, n))
-    k0, clean = pole_count.settle(module, params, Om, v, pole_count.at_rest_roots(module, params, Omega + 0j, Omega, d),
-                        d)
+    start = pole_count.at_rest_roots(module, params, Omega + 0j, Omega, d)
+    k0, clean = pole_count.settle(module, params, Om, v, start, d)
     terms, rel, ok = _terms(module, params, Om, v, k0, d, heads)
     clean &= ok
     clean = clean.all(axis=0)
