@@ -31,10 +31,11 @@ def test_residues_against_the_quadrature(v):
     # measured: 1e-7 .. 4e-7 of the largest harmonic; the bound about 4x the true error
     assert np.max(true[by_residues] / scale[by_residues]) < 1e-6
     assert np.all(true[by_residues] <= out.error[by_residues] + 1e-9 * scale[by_residues])
-    # the residues did the work (measured: 40, 40, 40, 39 and 39 of the 40 frequencies at
-    # -30, 5, 30, 80 and 120 m/s, with h~' from the Floquet quadratic and sequences restarted
-    # where they land on a pole already found; 39, 40, 39, 38 and 34 with the four-point
-    # circle alone; the rest by the quadrature)
+    # the residues did the work (measured: 40 of the 40 frequencies at each speed,
+    # with h~' from the Floquet quadratic, sequences restarted where they land on a pole
+    # already found and a second search afresh over twice the zones; 39, 40, 39, 38 and 34
+    # at -30, 5, 30, 80 and 120 m/s with the four-point circle alone; the rest by the
+    # quadrature)
     assert np.count_nonzero(by_residues) >= 38
 
 

@@ -48,8 +48,11 @@ has ``K_s``'s poles in its box.  The same holds below the axis for a point behin
 wheels stay with the quadrature.
 
 Accuracy (``tests/test_sleeper_residues.py``, against the quadrature at 1e-10, 10 to 120 m/s,
-0 to 5 kHz): the true error is below the reported bound, and below ``epsrel`` of the largest
-harmonic where ``converged``; the bound is about four times the true error.
+0 to 5 kHz): the true error is below ``epsrel`` of the largest harmonic where ``converged``
+(at most 6e-7 at the default 1e-6).  The reported error bounds the zones left out where
+their terms already fall like ``|m|^-3``; near the track's resonances they may not yet, so it
+is an estimate: a median 4x the true error, below it at 2 of 483 frequencies checked (0.8x,
+60 m/s).
 """
 
 from __future__ import annotations
@@ -263,11 +266,14 @@ def moving_harmonics(module: ModuleType, params: Mapping[str, float], Omega: np.
     clean[sure] = pole_count.all_found(module, params, Omega[sure], v, found[sure, :used], d)
     # where a sequence jumped over a pole, or a start went astray: every zone afresh
     retry = np.flatnonzero(~clean & reachable)
-    zones = max(ZONES, int(np.max((poles[retry] - 2) // 4, initial=0)))
-    for s in range(0, retry.size, SCAN_BLOCK):
-        at = retry[s:s + SCAN_BLOCK]
-        total[:, at], error[at], poles[at], clean[at] = _scan(
-            module, params, Omega[at], v, zones, d, heads, phase, epsrel)
+    reached = max(ZONES, int(np.max((poles[retry] - 2) // 4, initial=0)))
+    # where the zones the sequences reached were too few for the tolerance: twice as many
+    for zones in (reached, min(2 * reached, MAX_ZONES)):
+        for s in range(0, retry.size, SCAN_BLOCK):
+            at = retry[s:s + SCAN_BLOCK]
+            total[:, at], error[at], poles[at], clean[at] = _scan(
+                module, params, Omega[at], v, zones, d, heads, phase, epsrel)
+        retry = retry[~clean[retry]]
     values = total[cols].T
     met = error <= epsrel * np.abs(values).max(axis=1)
     redo = np.flatnonzero(~clean | ~met)
