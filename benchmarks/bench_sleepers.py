@@ -60,7 +60,7 @@ class RestFiniteElement:
 
 class Moving:
     """The default (residues at the moving Floquet poles, the quadrature where a frequency's
-    poles are not confirmed complete) at 30 and 80 m/s, beside the quadrature alone (the
+    poles are not confirmed complete) at 30, 80 and 120 m/s, beside the quadrature alone (the
     former default, the test's second method) at 30 m/s; the share of frequencies done by
     residues and the largest error estimate."""
 
@@ -76,6 +76,9 @@ class Moving:
     def time_fourtrack_moving_harmonics_4096_at_80_m_s(self):
         self.track.moving_receptance(self.Om, 80.0, 0.0)
 
+    def time_fourtrack_moving_harmonics_4096_at_120_m_s(self):
+        self.track.moving_receptance(self.Om, 120.0, 0.0)
+
     def time_baseline_quadrature_moving_harmonics_4096_at_30_m_s(self):
         self.track.moving_receptance(self.Om, 30.0, 0.0, method="quadrature")
 
@@ -88,6 +91,9 @@ class Moving:
 
     def track_moving_harmonics_share_by_residues_80_m_s(self):
         return float(np.mean(self.track.moving_receptance(self.Om, 80.0, 0.0).poles > 0))
+
+    def track_moving_harmonics_share_by_residues_120_m_s(self):
+        return float(np.mean(self.track.moving_receptance(self.Om, 120.0, 0.0).poles > 0))
 
     def time_fourtrack_moving_load_32_positions_and_profile_one_speed(self):
         from fourtrack.study.sleepers import moving_load_json
