@@ -36,7 +36,12 @@ from fourtrack.runtime import checks, resources
 from fourtrack.runtime.contact.hertz import linearised_stiffness, solve_forces, static_compression
 from fourtrack.runtime.contact.passage import ContactPassage, ContactPassageError
 from fourtrack.runtime.contact.sleeper_points import point_histories
-from fourtrack.runtime.contact.stepping import block_size, fft_length, stepping_seconds
+from fourtrack.runtime.contact.stepping import (
+    BlockConvolution,
+    block_size,
+    fft_length,
+    stepping_seconds,
+)
 from fourtrack.runtime.contact.vehicles import Newmark, train_matrices
 from fourtrack.runtime.excitation.irregularity import CosineDip, SampledProfile
 from fourtrack.runtime.sleepers.impulse import (
@@ -321,33 +326,24 @@ def _step(imp, vehicle, r, t, N_sp, delta_sp, P0, C_H, k_H, law):
     # (F, nh m, m), contiguous: one batched product a frequency for every harmonic at once
     Hf = np.ascontiguousarray(np.fft.fft(padded, axis=1).transpose(1, 0, 2, 3)).reshape(
         F, nh * m, m)
-    near = np.zeros((nh, B, m, m), dtype=complex)
-    near[:, :min(B, L)] = H[:, :min(B, L)]
-    # per harmonic the (m, (B-1) m) layout of contact/stepping, stacked: (nh m, (B-1) m)
-    toeplitz = near[:, :0:-1].transpose(0, 2, 1, 3).reshape(nh * m, (B - 1) * m)
-    # the forces are real: the real and imaginary parts stacked make one real product
-    toeplitz = np.concatenate([toeplitz.real, toeplitz.imag])       # (2 nh m, (B-1) m)
+    near = np.zeros((B, nh, m, m), dtype=complex)
+    near[:min(B, L)] = H[:, :min(B, L)].transpose(1, 0, 2, 3)
     mod = imp.modulation(t)                                         # (n_t, nh)
     H0 = H[:, 0].reshape(nh, m * m)
     S_v = vehicle.S
-    future = np.zeros((nh, n_t + F, m), dtype=complex)
     dN = np.zeros((n_t, m))
+    # every harmonic's kernel at once: (nh m) outputs of the m forces
+    conv = BlockConvolution(near.reshape(B, nh * m, m), Hf, dN, F)
     du = np.zeros((n_t, m))
     comp = np.zeros((n_t, m))
     dx = np.zeros((n_t, vehicle.mats.M.shape[0]))
-    flat = dN.reshape(-1)
     N = np.zeros(m)
     eye = np.eye(m)
     for b0 in range(1, n_t, B):
         b1 = min(b0 + B, n_t)
         for s in range(b0, b1):
-            j = s - b0
             w_star = vehicle.predict()
-            conv = future[:, s]
-            if j:
-                y = toeplitz[:, (B - 1 - j) * m:] @ flat[b0 * m:s * m]
-                conv = conv + (y[:nh * m] + 1j * y[nh * m:]).reshape(nh, m)
-            u_star = (mod[s] @ conv).real
+            u_star = (mod[s] @ conv.earlier(s, b0).reshape(nh, m)).real
             S_rail = (mod[s] @ H0).real.reshape(m, m)
             S = S_v + S_rail
             c = w_star - u_star - r[s]
@@ -360,8 +356,6 @@ def _step(imp, vehicle, r, t, N_sp, delta_sp, P0, C_H, k_H, law):
             du[s] = u_star + S_rail @ N
             comp[s] = delta_sp[s] + c - S @ N
             dx[s] = vehicle.x
-        X = np.fft.fft(dN[b0:b1], n=F, axis=0)                      # (F, m)
-        y = np.fft.ifft((Hf @ X[:, :, None]).reshape(F, nh, m), axis=0)   # (F, nh, m)
-        future[:, b1:b0 + F] += y[b1 - b0:].transpose(1, 0, 2)
+        conv.close(b0, b1)
     comp[0] = delta_sp[0]
     return dN, dx, du, comp

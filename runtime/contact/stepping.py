@@ -49,6 +49,52 @@ def fft_length(L: int, B: int, real: bool = True) -> int:
     return int(next_fast_len(L + B, real=real))
 
 
+class BlockConvolution:
+    """The earlier forces' part of the rail's response, step by step (the scheme of the
+    module docstring): ``y[n] = sum_{1 <= j < L} H[j] N[n - j]`` for a kernel of ``p``
+    outputs per ``m`` forces (real forces).  ``near`` ``(B, p, m)`` is the kernel's first
+    ``B`` steps, ``Hf`` its FFT of length ``F`` (``rfft`` of a real kernel, ``(F/2 + 1, p,
+    m)``; ``fft`` of a complex one, ``(F, p, m)``); ``forces`` ``(n_t, m)`` is the history
+    the caller fills, read here up to the current step."""
+
+    def __init__(self, near: np.ndarray, Hf: np.ndarray, forces: np.ndarray, F: int):
+        B, p, m = near.shape
+        self.B, self.F, self.p, self.m = B, F, p, m
+        self.real = np.isrealobj(near)
+        # the block's own forces act through h[1:B]; laid out as one (p, (B-1) m) matrix
+        # whose last s column blocks are h[s], ..., h[1]: local step s multiplies them by
+        # the block's first s forces in their stored order
+        toeplitz = near[:0:-1].transpose(1, 0, 2).reshape(p, (B - 1) * m)
+        # a complex kernel on real forces: its real and imaginary parts stacked make one
+        # real product
+        self.toeplitz = toeplitz if self.real else np.concatenate([toeplitz.real,
+                                                                   toeplitz.imag])
+        self.Hf = Hf
+        self.forces, self.flat = forces, forces.reshape(-1)
+        self.future = np.zeros((forces.shape[0] + F, p), dtype=near.dtype)
+
+    def earlier(self, n: int, b0: int) -> np.ndarray:
+        """``y[n]`` ``(p,)`` at step ``n`` of the block starting at ``b0``."""
+        s = n - b0
+        if not s:
+            return self.future[n]
+        y = self.toeplitz[:, (self.B - 1 - s) * self.m:] @ self.flat[b0 * self.m:n * self.m]
+        if not self.real:
+            y = y[:self.p] + 1j * y[self.p:]
+        return self.future[n] + y
+
+    def close(self, b0: int, b1: int) -> None:
+        """The finished block's forces (steps ``b0 .. b1 - 1``) into the future."""
+        F, block = self.F, self.forces[b0:b1]
+        if self.real:
+            X = np.fft.rfft(block, n=F, axis=0)                      # (F/2+1, m)
+            y = np.fft.irfft((self.Hf @ X[:, :, None])[..., 0], n=F, axis=0)
+        else:
+            X = np.fft.fft(block, n=F, axis=0)                       # (F, m)
+            y = np.fft.ifft((self.Hf @ X[:, :, None])[..., 0], axis=0)
+        self.future[b1:b0 + F] += y[b1 - b0:]
+
+
 def stepping_bytes(n_steps: int, m: int, L: int, n_dofs: int) -> float:
     """Peak memory of :func:`step_passage` (bytes)."""
     B = block_size(L)
@@ -91,27 +137,20 @@ def step_passage(imp: ContactImpulses, vehicle: Newmark, excitation: np.ndarray,
     near = np.zeros((B, m, m))
     near[:min(B, L)] = imp.matrix(slice(0, min(B, L)))
     h0 = near[0].copy()
-    # the block's own forces act through h[1:B]; laid out as one (m, (B-1) m) matrix whose
-    # last s column blocks are h[s], ..., h[1]: local step s multiplies them by the block's
-    # first s forces in their stored order (a view, no copy)
-    toeplitz = near[:0:-1].transpose(1, 0, 2).reshape(m, (B - 1) * m)
     S = vehicle.S + h0
     S_wheel = vehicle.S
-    future = np.zeros((n_t + F, m))
     force = np.zeros((n_t, m))
+    conv = BlockConvolution(near, Hf, force, F)
     wheel = np.zeros((n_t, m))
     rail = np.zeros((n_t, m))
     comp = np.zeros((n_t, m))
     dofs = np.zeros((n_t, n_dofs))
-    flat = force.reshape(-1)
     N = np.zeros(m)
     for b0 in range(1, n_t, B):          # step 0 is the static state
         b1 = min(b0 + B, n_t)
         for n in range(b0, b1):
-            s = n - b0
             w_star = vehicle.predict()
-            u_star = future[n] + (toeplitz[:, (B - 1 - s) * m:] @ flat[b0 * m:n * m] if s
-                                  else 0.0)
+            u_star = conv.earlier(n, b0)
             c = w_star - u_star - excitation[n]
             N = solve_forces(c, S, P0, C_H, d0, N)
             vehicle.advance(N)
@@ -120,9 +159,7 @@ def step_passage(imp: ContactImpulses, vehicle: Newmark, excitation: np.ndarray,
             rail[n] = u_star
             comp[n] = c
             dofs[n] = vehicle.x
-        X = np.fft.rfft(force[b0:b1], n=F, axis=0)                # (F/2+1, m)
-        y = np.fft.irfft((Hf @ X[:, :, None])[..., 0], n=F, axis=0)
-        future[b1:b0 + F] += y[b1 - b0:]
+        conv.close(b0, b1)
     wheel -= force @ S_wheel.T
     rail += force @ h0.T
     comp -= force @ S.T
