@@ -95,6 +95,17 @@ class Moving:
     def track_moving_harmonics_share_by_residues_120_m_s(self):
         return float(np.mean(self.track.moving_receptance(self.Om, 120.0, 0.0).poles > 0))
 
+    def track_moving_harmonics_smallest_reported_over_true_error_60_m_s(self):
+        # the reported error is an estimate: its smallest ratio to the true error (against
+        # the quadrature at 1e-10) over 161 frequencies to 5 kHz, the load 0.45 m past a
+        # sleeper (below 1: the estimate fell short somewhere)
+        f = 2 * np.pi * np.linspace(3.0, 4999.0, 161)
+        ref = self.track.moving_receptance(f, 60.0, 0.45, epsrel=1e-10, method="quadrature")
+        out = self.track.moving_receptance(f, 60.0, 0.45)
+        true = np.abs(out.values - ref.values).max(axis=1)
+        by_residues = out.poles > 0
+        return float(np.min(out.error[by_residues] / true[by_residues]))
+
     def time_fourtrack_moving_load_32_positions_and_profile_one_speed(self):
         from fourtrack.study.sleepers import moving_load_json
 

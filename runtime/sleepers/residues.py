@@ -18,17 +18,18 @@ over the zeros ``k_p`` of ``h`` with ``Im k_p > 0``, the moving Floquet poles::
 
 ``h~ = K_s + 1 / G_hat`` (zero where ``h`` is, without ``G_hat``'s poles).  There are two poles
 a Brillouin zone on average (the track's two Floquet waves at the frequency ``Omega - v k``
-the zone sees).  They are followed zone by zone outwards from zone 0, each by Newton's method
-on ``k = K(k)`` (the at-rest Floquet root at ``Omega - v k``, which lies above the axis by
-construction) from the straight continuation of its sequence; a sequence that lands on a
-pole already found (where a wave changes its nature between zones, at higher speeds) starts
-again from the at-rest roots around its guess (:mod:`~fourtrack.runtime.sleepers.pole_count`
-finds and counts the poles).  ``h~'`` comes from the Floquet quadratic: ``h~ = P~ / D~`` exactly, with ``P~ = A u^2 + B u + C`` (``u = 2 cos k d``;
-the bounded coefficients of :func:`~fourtrack.runtime.sleepers.rest.floquet_quadratic`) and
-``D~ = b_1 (c_2 - q_2 u) + b_2 (c_1 - q_1 u)``, so at a pole ``h~' = P~' / D~``, ``P~'`` by the
-chain rule with the coefficients' ``omega``-derivatives by central differences at two steps
-(Richardson's value; their gap, the error, is added).  Where that is not clean (the free rail
-nearly static, ``|beta d| < 1e-2``, or a check fails) ``h~'`` is taken on a four-point circle
+the zone sees). They are followed zone by zone outwards from zone 0, each by Newton's method on
+``k = K(k)`` (the at-rest Floquet root at ``Omega - v k``, which lies above the axis by
+construction) from the straight continuation of its sequence; a sequence that lands on a pole
+already found (where a wave changes its nature between zones, at higher speeds) starts again
+from the at-rest roots around its guess (:mod:`~fourtrack.runtime.sleepers.pole_count` finds
+and counts the poles). ``h~'`` comes from the Floquet quadratic: ``h~ = P~ / D~`` exactly, with
+``P~ = A u^2 + B u + C`` (``u = 2 cos k d``; the bounded coefficients of
+:func:`~fourtrack.runtime.sleepers.rest.floquet_quadratic`) and ``D~ = b_1 (c_2 - q_2 u) + b_2
+(c_1 - q_1 u)``, so at a pole ``h~' = P~' / D~``, ``P~'`` by the chain rule with the
+coefficients' ``omega``-derivatives by central differences at two steps (Richardson's value;
+their gap, the error, is added). Where that is not clean (the free rail nearly static, ``|beta
+d| < 1e-2``, or a check fails) ``h~'`` is taken on a four-point circle
 (error ``O(DELTA^4)``; its real and imaginary pairs compared).  The terms
 fall like ``|m|^-4`` with the zone ``m`` (Timoshenko rail): zones are added until the bound on
 the rest, ``|c_M| (M / 2 + 1)`` a side for terms falling at least like ``|m|^-3``, is below the
@@ -51,8 +52,8 @@ Accuracy (``tests/test_sleeper_residues.py``, against the quadrature at 1e-10, 1
 0 to 5 kHz): the true error is below ``epsrel`` of the largest harmonic where ``converged``
 (at most 6e-7 at the default 1e-6).  The reported error bounds the zones left out where
 their terms already fall like ``|m|^-3``; near the track's resonances they may not yet, so it
-is an estimate: a median 4x the true error, below it at 2 of 483 frequencies checked (0.8x,
-60 m/s).
+is an estimate: a median 4x the true error, at least 0.79x over 161 frequencies at 60 m/s
+(the benchmark row ``Moving.track_moving_harmonics_smallest_reported_over_true_error_60_m_s``).
 """
 
 from __future__ import annotations
